@@ -21,3 +21,6 @@ add_custom_command(
 add_library(lrod_proto STATIC ${LROD_PROTO_OUT}/lrod.pb.cc ${LROD_PROTO_OUT}/lrod.grpc.pb.cc)
 target_include_directories(lrod_proto PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(lrod_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+# gRPC conventions shared by every process (status conversion, message limits, channels).
+lrod_library(lrod_grpc_util SOURCES grpc_util.cc DEPS lrod_proto gRPC::grpc++ absl::status)
