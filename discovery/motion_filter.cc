@@ -64,6 +64,40 @@ absl::StatusOr<MotionSequencer> MotionSequencer::Create(const MotionFilterOption
   return MotionSequencer(options);
 }
 
+MotionSequencer::State MotionSequencer::state() const {
+  State s;
+  s.frames_pushed = frames_pushed_;
+  s.frames_kept = frames_kept_;
+  s.last_timestamp = last_timestamp_;
+  s.last_kept_pose = last_kept_pose_;
+  s.last_kept_timestamp = last_kept_timestamp_;
+  s.sequence_id = sequence_id_;
+  s.kept_in_sequence = kept_in_sequence_;
+  s.break_requested = break_requested_;
+  return s;
+}
+
+absl::StatusOr<MotionSequencer> MotionSequencer::Restore(const MotionFilterOptions& options,
+                                                         const State& state) {
+  LROD_RETURN_IF_ERROR(options.Validate());
+  if (state.frames_kept > state.frames_pushed || state.kept_in_sequence < 0 ||
+      state.kept_in_sequence > options.max_sequence_length ||
+      !std::isfinite(state.last_timestamp) || !std::isfinite(state.last_kept_timestamp) ||
+      !state.last_kept_pose.matrix().allFinite()) {
+    return absl::InvalidArgumentError("sequencer state is inconsistent");
+  }
+  MotionSequencer s(options);
+  s.frames_pushed_ = state.frames_pushed;
+  s.frames_kept_ = state.frames_kept;
+  s.last_timestamp_ = state.last_timestamp;
+  s.last_kept_pose_ = state.last_kept_pose;
+  s.last_kept_timestamp_ = state.last_kept_timestamp;
+  s.sequence_id_ = state.sequence_id;
+  s.kept_in_sequence_ = state.kept_in_sequence;
+  s.break_requested_ = state.break_requested;
+  return s;
+}
+
 namespace {
 
 absl::Status CheckPose(double timestamp, const Eigen::Isometry3d& pose) {

@@ -95,6 +95,24 @@ class MotionSequencer {
 
   static absl::StatusOr<MotionSequencer> Create(const MotionFilterOptions& options);
 
+  // Everything the decisions depend on, so a sequencer can be stored and resumed (the
+  // coordinator persists it with every batch of ingested frames): a restored sequencer decides
+  // the next frames exactly as the original would have.
+  struct State {
+    uint64_t frames_pushed = 0;
+    uint64_t frames_kept = 0;
+    double last_timestamp = 0.0;
+    Eigen::Isometry3d last_kept_pose = Eigen::Isometry3d::Identity();
+    double last_kept_timestamp = 0.0;
+    uint64_t sequence_id = 0;
+    int kept_in_sequence = 0;
+    bool break_requested = false;
+  };
+  State state() const;
+  // INVALID_ARGUMENT for invalid options or a state no sequencer could have been in.
+  static absl::StatusOr<MotionSequencer> Restore(const MotionFilterOptions& options,
+                                                 const State& state);
+
   // Decides for the next frame of the stream. Errors (InvalidArgument, nothing changes): a
   // timestamp that is not finite or earlier than the previous one; a pose that is not finite or
   // whose rotation is not orthonormal with determinant 1 (tolerance 1e-4).

@@ -315,3 +315,40 @@ TEST(MotionFilterOptions, ValidateNamesTheFieldAndJsonRoundTrips) {
 
 }  // namespace
 }  // namespace lrod::discovery
+
+namespace lrod::discovery {
+namespace {
+
+// The coordinator stores the sequencer's state with each batch of frames and resumes from it
+// after a restart: the resumed decisions must be the uninterrupted ones.
+TEST(MotionSequencer, RestoredStateDecidesLikeTheOriginal) {
+  Stream s = StraightLine(0.3, 600);
+  for (size_t i = 300; i < s.poses.size(); ++i) s.poses[i] = s.poses[i] * Yaw(Deg(0.4) * (i - 300));
+  const std::vector<Decision> uninterrupted = Sequence(s);
+  for (size_t cut : {1ul, 77ul, 299ul, 451ul}) {
+    absl::StatusOr<MotionSequencer> first = MotionSequencer::Create({});
+    ASSERT_TRUE(first.ok());
+    std::vector<Decision> resumed;
+    for (size_t i = 0; i < cut; ++i) resumed.push_back(*first->Push(s.timestamps[i], s.poses[i]));
+    absl::StatusOr<MotionSequencer> second = MotionSequencer::Restore({}, first->state());
+    ASSERT_TRUE(second.ok()) << second.status();
+    for (size_t i = cut; i < s.poses.size(); ++i) {
+      resumed.push_back(*second->Push(s.timestamps[i], s.poses[i]));
+    }
+    EXPECT_EQ(resumed, uninterrupted) << "cut at " << cut;
+    EXPECT_EQ(second->frames_pushed(), s.poses.size());
+  }
+}
+
+TEST(MotionSequencer, RestoreRejectsAnImpossibleState) {
+  MotionSequencer::State state;
+  state.frames_pushed = 3;
+  state.frames_kept = 4;
+  EXPECT_EQ(MotionSequencer::Restore({}, state).status().code(), absl::StatusCode::kInvalidArgument);
+  state.frames_kept = 2;
+  state.kept_in_sequence = 51;
+  EXPECT_EQ(MotionSequencer::Restore({}, state).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace lrod::discovery
