@@ -42,12 +42,6 @@ bool ExpressionUsesSeq(const BoundExpression& theta) {
   return false;
 }
 
-struct SequenceOutput {
-  discovery::LocalStepResult local;
-  std::vector<MemberCandidate> members;
-  uint64_t candidates = 0;
-};
-
 using CandidatesFuture = std::future<absl::StatusOr<std::vector<Candidate>>>;
 
 struct OpenSequence {
@@ -131,6 +125,47 @@ absl::StatusOr<PipelineOptions> OptionsFromJson(const nlohmann::json& config) {
   return options;
 }
 
+absl::StatusOr<std::vector<Candidate>> FrameCandidates(const discovery::CandidateGenerator& generator,
+                                                       const Frame& frame,
+                                                       const CameraIntrinsics& intrinsics,
+                                                       const discovery::FrameContext& context,
+                                                       const discovery::FeatureOptions& features) {
+  LROD_ASSIGN_OR_RETURN(std::vector<Candidate> candidates, generator.Generate(frame, intrinsics, context));
+  for (Candidate& c : candidates) discovery::ComputeFeatures(c, features);
+  return candidates;
+}
+
+absl::StatusOr<SequenceOutput> RunSequence(std::vector<Candidate> candidates,
+                                           const BoundExpression& local_theta,
+                                           const PipelineOptions& options) {
+  SequenceOutput out;
+  out.candidates = candidates.size();
+  LROD_ASSIGN_OR_RETURN(out.local, discovery::RunLocalStep(candidates, local_theta, options.local,
+                                                           options.global.Features()));
+  // Keep the masks of the candidates that made a partial model; drop everything else.
+  std::unordered_map<uint64_t, uint64_t> model_of;
+  for (const auto& pm : out.local.partial_models) {
+    for (uint64_t id : pm.candidate_ids) model_of[id] = pm.id;
+  }
+  for (Candidate& c : candidates) {
+    auto it = model_of.find(c.id);
+    if (it == model_of.end()) continue;
+    MemberCandidate m;
+    m.id = c.id;
+    m.frame_index = c.frame_id;
+    m.timestamp = c.timestamp;
+    m.sequence_id = c.sequence_id;
+    m.width = c.image_width;
+    m.height = c.image_height;
+    m.pixels = std::move(c.pixels);
+    m.partial_model_id = it->second;
+    out.members.push_back(std::move(m));
+  }
+  std::sort(out.members.begin(), out.members.end(),
+            [](const MemberCandidate& a, const MemberCandidate& b) { return a.id < b.id; });
+  return out;
+}
+
 absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptions& options,
                                            const ProgressCallback& progress) {
   const Clock::time_point start = Clock::now();
@@ -149,7 +184,6 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
                         discovery::MotionSequencer::Create(options.motion));
   // Without Θseq in the expression (e.g. `visual`) the whole stream is one graph.
   const bool sequenced = ExpressionUsesSeq(local_theta);
-  const discovery::FeatureOptions global_features = options.global.Features();
   const CameraIntrinsics intrinsics = dataset.intrinsics();
 
   // Declared before the pool: its destructor drains queued tasks, which use these.
@@ -176,29 +210,7 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
         for (auto& c : of_frame) candidates.push_back(std::move(c));
       }
       const Clock::time_point t0 = Clock::now();
-      SequenceOutput out;
-      out.candidates = candidates.size();
-      LROD_ASSIGN_OR_RETURN(out.local, discovery::RunLocalStep(candidates, local_theta,
-                                                               options.local, global_features));
-      // Keep the masks of the candidates that made a partial model; drop everything else.
-      std::unordered_map<uint64_t, uint64_t> model_of;
-      for (const auto& pm : out.local.partial_models) {
-        for (uint64_t id : pm.candidate_ids) model_of[id] = pm.id;
-      }
-      for (Candidate& c : candidates) {
-        auto it = model_of.find(c.id);
-        if (it == model_of.end()) continue;
-        MemberCandidate m;
-        m.id = c.id;
-        m.frame_index = c.frame_id;
-        m.timestamp = c.timestamp;
-        m.sequence_id = c.sequence_id;
-        m.width = c.image_width;
-        m.height = c.image_height;
-        m.pixels = std::move(c.pixels);
-        m.partial_model_id = it->second;
-        out.members.push_back(std::move(m));
-      }
+      LROD_ASSIGN_OR_RETURN(SequenceOutput out, RunSequence(std::move(candidates), local_theta, options));
       local_seconds.Add(SecondsSince(t0));
       return out;
     }));
@@ -293,8 +305,8 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
         [&, shared_frame, context]() -> absl::StatusOr<std::vector<Candidate>> {
           const Clock::time_point t0 = Clock::now();
           LROD_ASSIGN_OR_RETURN(std::vector<Candidate> candidates,
-                                generator->Generate(*shared_frame, intrinsics, context));
-          for (Candidate& c : candidates) discovery::ComputeFeatures(c, options.features);
+                                FrameCandidates(*generator, *shared_frame, intrinsics, context,
+                                                options.features));
           candidate_seconds.Add(SecondsSince(t0));
           return candidates;
         }));

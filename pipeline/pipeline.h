@@ -16,6 +16,7 @@
 #include "absl/status/statusor.h"
 #include "dataset/dataset.h"
 #include "dataset/open_dataset.h"
+#include "discovery/candidate_generator.h"
 #include "discovery/features.h"
 #include "discovery/global_step.h"
 #include "discovery/local_step.h"
@@ -101,5 +102,24 @@ using ProgressCallback = std::function<void(const Progress&)>;
 
 absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptions& options,
                                            const ProgressCallback& progress = {});
+
+// The two units of work that the pipeline, the embedded service and the workers share.
+
+// The candidates of one kept frame with the local step's descriptors computed.
+absl::StatusOr<std::vector<discovery::Candidate>> FrameCandidates(
+    const discovery::CandidateGenerator& generator, const Frame& frame,
+    const CameraIntrinsics& intrinsics, const discovery::FrameContext& context,
+    const discovery::FeatureOptions& features);
+
+// The local step of one sequence, and the masks of the candidates that made its partial models.
+struct SequenceOutput {
+  discovery::LocalStepResult local;
+  std::vector<MemberCandidate> members;  // ordered by id
+  uint64_t candidates = 0;
+};
+// `candidates` are consumed (their pixel lists move into the members).
+absl::StatusOr<SequenceOutput> RunSequence(std::vector<discovery::Candidate> candidates,
+                                           const discovery::BoundExpression& local_theta,
+                                           const PipelineOptions& options);
 
 }  // namespace lrod::pipeline
