@@ -15,6 +15,7 @@ std::string_view TableName(Table table) {
     case Table::kTasks: return "tasks";
     case Table::kTaskResults: return "task_results";
     case Table::kObjects: return "objects";
+    case Table::kObjectModels: return "object_models";
     case Table::kSightings: return "sightings";
   }
   return "unknown";

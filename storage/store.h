@@ -29,12 +29,14 @@ enum class Table {
   kJobs,           // job id -> JobRecord
   kTasks,          // job id, task id -> TaskRecord
   kTaskResults,    // job id, task id -> TaskResultRecord (the partial models of a done task)
-  kObjects,        // object id -> ObjectRecord
+  kObjects,        // object id -> ObjectRecord (summary, members, sightings)
+  kObjectModels,   // object id -> PointModelData (the points, apart so listing never reads them)
   kSightings,      // stream, first seen, object id -> Sighting
 };
 inline constexpr Table kAllTables[] = {Table::kMeta,        Table::kStreams, Table::kFrames,
                                        Table::kSequences,   Table::kJobs,    Table::kTasks,
-                                       Table::kTaskResults, Table::kObjects, Table::kSightings};
+                                       Table::kTaskResults, Table::kObjects, Table::kObjectModels,
+                                       Table::kSightings};
 // "meta", "streams", "frames", ... (RocksDB column family names).
 std::string_view TableName(Table table);
 
