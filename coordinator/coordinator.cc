@@ -690,7 +690,6 @@ absl::StatusOr<v1::LeaseTaskReply> Coordinator::LeaseTask(const v1::WorkerIdenti
     absl::StatusOr<std::optional<v1::StreamRecord>> stream =
         ReadRecord<v1::StreamRecord>(*store_, Table::kStreams, keys::Stream(t.stream()));
     if (!stream.ok()) return stream.status();
-    reply.set_has_task(true);
     v1::TaskAssignment& a = *reply.mutable_task();
     a.set_task_id(t.task_id());
     a.set_job_id(t.job_id());
@@ -705,7 +704,6 @@ absl::StatusOr<v1::LeaseTaskReply> Coordinator::LeaseTask(const v1::WorkerIdenti
     a.set_stream_ordinal(t.stream_ordinal());
     return reply;
   }
-  reply.set_has_task(false);
   reply.set_retry_after_ms(options_.idle_retry_ms);
   return reply;
 }
