@@ -175,6 +175,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
       open_->add_frame_timestamps(frame.timestamp());
       v1::FrameData stored = frame;
       if (!has_pose) wire::ToProto(pose, stored.mutable_pose());
+      stored.set_sequence_id(decision->sequence_id);
       batch_.Put(Table::kFrames, keys::Frame(record_.name(), decision->sequence_id, frame.index()),
                  stored.SerializeAsString());
       ++pending_frames_;
@@ -488,11 +489,19 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
   }
   LROD_RETURN_IF_ERROR(options.Validate());
 
-  // The closed sequences of every stream, in stream order then sequence order.
+  // The closed sequences of every stream, in stream order then sequence order: one task each,
+  // or one task per stream when the local expression does not sequence (e.g. `visual`).
+  bool sequenced = false;
+  {
+    auto local = discovery::BoundExpression::Parse(options.local.expression, registry,
+                                                   options.local.constraint_options);
+    for (const auto& name : discovery::NamesIn(local->expr())) sequenced |= name == "seq";
+  }
   struct Pending {
     std::string stream;
     uint32_t ordinal;
-    v1::SequenceRecord sequence;
+    std::vector<uint64_t> sequence_ids;
+    uint64_t frames = 0;
   };
   std::vector<Pending> sequences;
   std::set<std::string> seen;
@@ -512,7 +521,12 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
             parse_error = seq.status();
             return false;
           }
-          if (seq->closed()) sequences.push_back({stream, static_cast<uint32_t>(k), *seq});
+          if (!seq->closed()) return true;
+          if (sequenced || sequences.empty() || sequences.back().stream != stream) {
+            sequences.push_back({stream, static_cast<uint32_t>(k), {}, 0});
+          }
+          sequences.back().sequence_ids.push_back(seq->sequence_id());
+          sequences.back().frames += seq->frames();
           return true;
         }));
     LROD_RETURN_IF_ERROR(parse_error);
@@ -545,11 +559,11 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     meta_.set_next_task_id(t.task_id() + 1);
     t.set_job_id(job_id);
     t.set_stream(p.stream);
-    t.set_sequence_id(p.sequence.sequence_id());
-    t.set_frames(p.sequence.frames());
+    for (uint64_t id : p.sequence_ids) t.add_sequence_ids(id);
+    t.set_frames(p.frames);
     t.set_state(v1::TASK_STATE_QUEUED);
     t.set_stream_ordinal(p.ordinal);
-    frames += p.sequence.frames();
+    frames += p.frames;
     PutTaskLocked(t, batch);
     job.task_ids.push_back(t.task_id());
     created.push_back(std::move(t));
@@ -695,7 +709,7 @@ absl::StatusOr<v1::LeaseTaskReply> Coordinator::LeaseTask(const v1::WorkerIdenti
     a.set_job_id(t.job_id());
     a.set_epoch(t.epoch());
     a.set_stream(t.stream());
-    a.set_sequence_id(t.sequence_id());
+    *a.mutable_sequence_ids() = t.sequence_ids();
     a.set_frames(t.frames());
     if (stream->has_value()) *a.mutable_intrinsics() = (*stream)->intrinsics();
     a.set_constraints(job.record.constraints());
@@ -746,16 +760,17 @@ absl::StatusOr<v1::TaskRecord*> Coordinator::LeasedTaskLocked(const v1::WorkerId
 
 absl::Status Coordinator::ReadSequence(const v1::WorkerIdentity& worker, const v1::TaskLease& lease,
                                        const std::function<bool(const v1::FrameData&)>& send) const {
-  std::string prefix;
+  std::vector<std::string> prefixes;
   {
     std::lock_guard<std::mutex> lock(mu_);
     LROD_RETURN_IF_ERROR(CheckWorkerLocked(worker));
     LROD_ASSIGN_OR_RETURN(v1::TaskRecord * task,
                           const_cast<Coordinator*>(this)->LeasedTaskLocked(worker, lease));
-    prefix = keys::FramePrefix(task->stream(), task->sequence_id());
+    for (uint64_t id : task->sequence_ids()) prefixes.push_back(keys::FramePrefix(task->stream(), id));
   }
   absl::Status status;
   bool cancelled = false;
+  for (const std::string& prefix : prefixes) {
   LROD_RETURN_IF_ERROR(store_->ScanPrefix(Table::kFrames, prefix, [&](std::string_view key, std::string_view value) {
     absl::StatusOr<v1::FrameData> frame = ParseRecord<v1::FrameData>(value, "frames", key);
     if (!frame.ok()) {
@@ -769,7 +784,9 @@ absl::Status Coordinator::ReadSequence(const v1::WorkerIdentity& worker, const v
     return true;
   }));
   if (cancelled) return absl::CancelledError("the worker stopped reading");
-  return status;
+  LROD_RETURN_IF_ERROR(status);
+  }
+  return absl::OkStatus();
 }
 
 absl::StatusOr<v1::CompleteTaskReply> Coordinator::CompleteTask(const v1::CompleteTaskRequest& request) {
@@ -860,7 +877,7 @@ void Coordinator::FailAttemptLocked(v1::TaskRecord& task, const std::string& err
     PutTaskLocked(task, batch);
     FailJobLocked(job,
                   absl::StrCat("task ", task.task_id(), " (stream '", task.stream(), "', sequence ",
-                               task.sequence_id(), ") failed after ", task.failures(),
+                               absl::StrJoin(task.sequence_ids(), ","), ") failed after ", task.failures(),
                                task.failures() == 1 ? " attempt" : " attempts", ": ", error),
                   batch);
     return;

@@ -94,17 +94,19 @@ absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, 
   }));
   LROD_RETURN_IF_ERROR(error);
   for (const v1::TaskRecord& t : tasks) {
-    LROD_ASSIGN_OR_RETURN(std::optional<v1::SequenceRecord> seq,
-                          ReadRecord<v1::SequenceRecord>(store, Table::kSequences,
-                                                         keys::Sequence(t.stream(), t.sequence_id())));
-    if (!seq.has_value()) {
-      return absl::DataLossError(absl::StrCat("job ", job_id, ": sequence ", t.sequence_id(), " of stream '",
-                                              t.stream(), "' is missing"));
-    }
-    for (int i = 0; i < seq->frame_indices_size(); ++i) {
-      out.frames.push_back({wire::JobFrameId(t.stream_ordinal(), seq->frame_indices(i)),
-                            seq->frame_timestamps(i),
-                            wire::JobSequenceId(t.stream_ordinal(), seq->sequence_id())});
+    for (uint64_t sequence_id : t.sequence_ids()) {
+      LROD_ASSIGN_OR_RETURN(std::optional<v1::SequenceRecord> seq,
+                            ReadRecord<v1::SequenceRecord>(store, Table::kSequences,
+                                                           keys::Sequence(t.stream(), sequence_id)));
+      if (!seq.has_value()) {
+        return absl::DataLossError(absl::StrCat("job ", job_id, ": sequence ", sequence_id, " of stream '",
+                                                t.stream(), "' is missing"));
+      }
+      for (int i = 0; i < seq->frame_indices_size(); ++i) {
+        out.frames.push_back({wire::JobFrameId(t.stream_ordinal(), seq->frame_indices(i)),
+                              seq->frame_timestamps(i),
+                              wire::JobSequenceId(t.stream_ordinal(), seq->sequence_id())});
+      }
     }
   }
   std::sort(out.frames.begin(), out.frames.end(),

@@ -237,8 +237,9 @@ void Worker::RunTask(const Identity& identity, const v1::TaskAssignment& task) {
     held_[task.task_id()] = held;
   }
   wake_.notify_all();  // the heartbeat thread learns the lease period early
-  spdlog::info("task {} (job {}, stream '{}', sequence {}, {} frames): started", task.task_id(),
-               task.job_id(), task.stream(), task.sequence_id(), task.frames());
+  spdlog::info("task {} (job {}, stream '{}', {} sequence(s) from {}, {} frames): started", task.task_id(),
+               task.job_id(), task.stream(), task.sequence_ids_size(),
+               task.sequence_ids_size() > 0 ? task.sequence_ids(0) : 0, task.frames());
   grpc::ClientContext read_context;
   absl::StatusOr<v1::LocalResultData> result = Process(identity, task, &read_context);
 
@@ -352,7 +353,7 @@ absl::StatusOr<v1::LocalResultData> Worker::Process(const Identity& identity, co
     }
     discovery::FrameContext context;
     context.frame_id = wire::JobFrameId(task.stream_ordinal(), data.index());
-    context.sequence_id = wire::JobSequenceId(task.stream_ordinal(), task.sequence_id());
+    context.sequence_id = wire::JobSequenceId(task.stream_ordinal(), data.sequence_id());
     context.frame_kept = true;
     frame.index = context.frame_id;
     LROD_ASSIGN_OR_RETURN(std::vector<discovery::Candidate> of_frame,
