@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "client/cli.h"
+#include "coordinator/store_layout.h"
 #include "common/progress.h"
 #include "common/status_macros.h"
 #include "dataset/open_dataset.h"
@@ -23,13 +24,14 @@ struct EvalFlags {
   std::string data_dir;
   bool json = false;
   std::string plot;
+  uint64_t job = 0;
   eval::EvalOptions options;
 };
 
 absl::Status RunEval(const EvalFlags& flags) {
   LROD_RETURN_IF_ERROR(flags.options.Validate());
   LROD_ASSIGN_OR_RETURN(const results::RunResults run,
-                        results::ReadResults(flags.data_dir, results::ReadOptions{.load_clouds = false}));
+                        coordinator::ReadDataDir(flags.data_dir, /*load_clouds=*/false, flags.job));
   LROD_ASSIGN_OR_RETURN(std::unique_ptr<Dataset> dataset, OpenDataset(flags.gt));
 
   // Progress on a terminal only (ProgressLine is quiet otherwise), on stderr: --json stays clean.
@@ -83,10 +85,11 @@ void AddEvalCommand(CLI::App& app) {
       ->required()
       ->type_name("DATASET");
   eval->add_option("--data-dir", flags->data_dir,
-                   "The folder where `lrod run` stored its results (catalog.json, candidates.jsonl, "
-                   "objects/)")
+                   "The store of `lrod run` / lrod-coordinator (its latest finished job, or --job), or a "
+                   "results folder written by --export (catalog.json, candidates.jsonl, objects/)")
       ->required()
       ->type_name("DIR");
+  eval->add_option("--job", flags->job, "Which job of the store to evaluate (default: the latest finished)");
   eval->add_flag("--json", flags->json, "Print the report as one JSON object");
   eval->add_option("--plot", flags->plot, "Write the P-R curve to FILE (.svg or .png)")
       ->type_name("FILE");

@@ -1,21 +1,33 @@
 // `lrod run DATASET`: discovery end to end in this process, results into --data-dir.
 
+#include <cctype>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <thread>
 #include <fstream>
 #include <iostream>
 
 #include <nlohmann/json.hpp>
 
+#include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "client/cli.h"
 #include "common/progress.h"
 #include "common/status_macros.h"
 #include "dataset/open_dataset.h"
+#include "client/ingest_client.h"
+#include "common/clock.h"
+#include "coordinator/coordinator.h"
+#include "coordinator/records.h"
+#include "coordinator/service.h"
+#include "coordinator/store_layout.h"
 #include "pipeline/pipeline.h"
-#include "pipeline/run_results.h"
+#include "proto/convert.h"
+#include "proto/grpc_util.h"
 #include "results/results.h"
+#include "worker/worker.h"
 
 namespace lrod::cli {
 namespace {
@@ -28,6 +40,7 @@ struct RunArgs {
   std::string global_constraints;
   std::string config_file;
   std::string poses;
+  std::string stream;
   int threads = -1;
   bool json = false;
   bool print_config = false;
@@ -57,34 +70,51 @@ absl::StatusOr<pipeline::PipelineOptions> LoadOptions(const RunArgs& args) {
   return options;
 }
 
-void PrintSummary(const pipeline::PipelineResult& r, const std::string& data_dir) {
-  std::printf("%s\n", r.dataset.c_str());
-  std::printf("  frames read %llu, kept %llu, sequences %llu\n",
-              static_cast<unsigned long long>(r.frames_read),
-              static_cast<unsigned long long>(r.frames_kept),
-              static_cast<unsigned long long>(r.sequences));
-  std::printf("  candidates %llu, partial models %llu, objects %zu\n",
-              static_cast<unsigned long long>(r.candidates),
-              static_cast<unsigned long long>(r.partial_models), r.objects.size());
-  std::printf("  time %.1f s (candidates %.1f s, local %.1f s summed over threads; global %.1f s), "
+// A stream name from the dataset's path or URI: [A-Za-z0-9_.-], at most 64 characters.
+std::string StreamNameFor(const std::string& dataset) {
+  std::string name;
+  for (char ch : dataset) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(ch)) || ch == '_' || ch == '.' || ch == '-';
+    name.push_back(ok ? ch : '_');
+  }
+  while (!name.empty() && (name.front() == '_' || name.front() == '.')) name.erase(name.begin());
+  if (name.size() > 64) name = name.substr(name.size() - 64);
+  return name.empty() ? "stream" : name;
+}
+
+void PrintSummary(const nlohmann::json& j, const results::RunResults& r, const std::string& data_dir) {
+  const auto& sec = j["seconds"];
+  std::printf("%s (stream %s, job %llu)\n", j["dataset"].get<std::string>().c_str(),
+              j["stream"].get<std::string>().c_str(), j["job_id"].get<unsigned long long>());
+  std::printf("  frames read %llu, kept %llu, sequences %llu\n", j["frames_read"].get<unsigned long long>(),
+              j["frames_kept"].get<unsigned long long>(), j["sequences"].get<unsigned long long>());
+  std::printf("  candidates %llu, partial models %llu, objects %llu\n", j["candidates"].get<unsigned long long>(),
+              j["partial_models"].get<unsigned long long>(), j["objects"].get<unsigned long long>());
+  std::printf("  time %.1f s (ingest %.1f s; candidates %.1f s, local %.1f s summed over threads; global %.1f s), "
               "%.0f frames/s\n",
-              r.seconds.total, r.seconds.candidates, r.seconds.local, r.seconds.global,
-              r.seconds.total > 0 ? static_cast<double>(r.frames_read) / r.seconds.total : 0.0);
+              sec["total"].get<double>(), sec["ingest"].get<double>(), sec["candidates"].get<double>(),
+              sec["local"].get<double>(), sec["global"].get<double>(),
+              sec["total"].get<double>() > 0 ? j["frames_read"].get<double>() / sec["total"].get<double>() : 0.0);
   if (!r.objects.empty()) {
-    std::printf("\n  %4s  %-24s  %-20s  %5s  %s\n", "ID", "CENTROID (m)", "SIZE (m)", "CANDS",
-                "SEEN (s)");
+    std::printf("\n  %4s  %-24s  %-20s  %5s  %s\n", "ID", "CENTROID (m)", "SIZE (m)", "CANDS", "SEEN (s)");
     for (const auto& o : r.objects) {
       std::printf("  %4llu  %7.3f %7.3f %7.3f  %6.3f %6.3f %6.3f  %5zu  %.1f-%.1f\n",
-                  static_cast<unsigned long long>(o.id), o.centroid.x(), o.centroid.y(),
-                  o.centroid.z(), o.size.x(), o.size.y(), o.size.z(), o.candidate_ids.size(),
-                  o.first_seen, o.last_seen);
+                  static_cast<unsigned long long>(o.id), o.centroid.x(), o.centroid.y(), o.centroid.z(),
+                  o.size.x(), o.size.y(), o.size.z(), o.candidate_ids.size(), o.first_seen, o.last_seen);
     }
   }
-  std::printf("\nresults in %s (lrod objects list --data-dir %s)\n", data_dir.c_str(),
-              data_dir.c_str());
+  std::printf("\nstored in %s (lrod objects list --data-dir %s)\n", data_dir.c_str(), data_dir.c_str());
+}
+
+nlohmann::json EvaluationsJson(const discovery::ConstraintCounters& counters) {
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& [name, n] : counters.EvaluationsByName()) out[name] = n;
+  return out;
 }
 
 absl::Status Run(const RunArgs& args) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
   LROD_ASSIGN_OR_RETURN(pipeline::PipelineOptions options, LoadOptions(args));
   if (args.print_config) {
     std::cout << nlohmann::json(options).dump(2) << "\n";
@@ -92,35 +122,106 @@ absl::Status Run(const RunArgs& args) {
   }
   if (args.dataset.empty()) return absl::InvalidArgumentError("DATASET is required (a path or a sim: URI)");
   LROD_ASSIGN_OR_RETURN(std::unique_ptr<Dataset> dataset, OpenDataset(args.dataset, options.dataset));
+  const int threads = options.threads > 0 ? options.threads
+                                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+
+  // The service, in this process: the coordinator over the store in --data-dir, its gRPC
+  // service on an in-process channel, and one worker with a slot per thread.
+  LROD_ASSIGN_OR_RETURN(std::unique_ptr<storage::Store> store, coordinator::OpenDataDir(args.data_dir));
+  LROD_ASSIGN_OR_RETURN(std::unique_ptr<coordinator::Coordinator> service,
+                        coordinator::Coordinator::Open(store.get(), &SystemClock::Get(), {}));
+  LROD_ASSIGN_OR_RETURN(coordinator::RunningServer server, coordinator::StartServer(service.get(), ""));
+  std::shared_ptr<grpc::Channel> channel = server.InProcessChannel();
+  std::unique_ptr<v1::Coordinator::Stub> stub = v1::Coordinator::NewStub(channel);
+  worker::WorkerOptions worker_options;
+  worker_options.threads = threads;
+  worker_options.name = "lrod run";
+  worker::Worker worker(channel, worker_options);
+  absl::Status worker_status;
+  std::thread worker_thread([&] { worker_status = worker.Run(); });
+  absl::Cleanup stop = [&] {
+    worker.Stop(/*finish_current=*/false);
+    worker_thread.join();
+    server.Shutdown(1000);
+  };
 
   ProgressLine bar;
-  auto on_progress = [&](const pipeline::Progress& p) {
-    bar.Update(p.frames_read, p.frames_total,
-               absl::StrFormat("%d frames, %d kept, %d sequences, %d partial models%s",
-                               p.frames_read, p.frames_kept, p.sequences_done, p.partial_models,
-                               p.stage == "global" ? ", global step" : ""),
-               p.stage != "frames");
-  };
-  LROD_ASSIGN_OR_RETURN(pipeline::PipelineResult result,
-                        pipeline::RunPipeline(*dataset, options, on_progress));
+  const std::string stream = args.stream.empty() ? StreamNameFor(args.dataset) : args.stream;
+  client::IngestClientOptions ingest;
+  ingest.stream = stream;
+  ingest.motion = options.motion;
+  ingest.encode_threads = threads;
+  LROD_ASSIGN_OR_RETURN(v1::IngestReply ingested,
+                        client::IngestDataset(*stub, *dataset, ingest, [&](const client::IngestProgress& p) {
+                          if (p.frames_read % 16 != 0) return;
+                          bar.Update(p.frames_read, p.frames_total,
+                                     absl::StrFormat("ingest: %d frames, %d with images", p.frames_read,
+                                                     p.frames_with_images));
+                        }));
+  const double ingest_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+
+  v1::SubmitJobRequest submit;
+  submit.add_streams(stream);
+  submit.set_config_json(nlohmann::json(options).dump());
+  v1::SubmitJobReply submitted;
+  {
+    grpc::ClientContext context;
+    LROD_RETURN_IF_ERROR(wire::FromGrpc(stub->SubmitJob(&context, submit, &submitted)));
+  }
+  v1::JobStatus status;
+  {
+    grpc::ClientContext context;
+    v1::JobRequest request;
+    request.set_job_id(submitted.job_id());
+    std::unique_ptr<grpc::ClientReader<v1::JobStatus>> watch = stub->WatchJob(&context, request);
+    while (watch->Read(&status)) {
+      bar.Update(status.tasks_done(), status.tasks_total(),
+                 absl::StrFormat("job %d: %d of %d sequences, %d partial models%s", status.job_id(),
+                                 status.tasks_done(), status.tasks_total(), status.partial_models(),
+                                 status.tasks_done() == status.tasks_total() ? ", global step" : ""),
+                 false);
+    }
+    LROD_RETURN_IF_ERROR(wire::FromGrpc(watch->Finish()));
+  }
   bar.Finish();
-
-  results::RunInfo info;
-  info.dataset = args.dataset;
-  info.constraints = options.local.expression;
-  info.global_constraints = options.global.expression;
-  info.config = options;
-  info.producer = "lrod " LROD_VERSION;
-  const results::RunResults stored = pipeline::ToRunResults(result, info);
-  LROD_RETURN_IF_ERROR(results::WriteResults(stored, args.data_dir));
+  std::move(stop).Invoke();
+  if (status.state() != v1::JOB_STATE_SUCCEEDED) {
+    return absl::AbortedError(absl::StrCat("job ", status.job_id(), " ", v1::JobState_Name(status.state()),
+                                           ": ", status.error()));
+  }
+  LROD_ASSIGN_OR_RETURN(results::RunResults stored, coordinator::LoadRunResults(*store, submitted.job_id()));
+  stored.run.dataset = args.dataset;
+  stored.run.producer = "lrod " LROD_VERSION;
   if (!args.export_dir.empty()) LROD_RETURN_IF_ERROR(results::WriteResults(stored, args.export_dir));
-
+  LROD_ASSIGN_OR_RETURN(std::optional<v1::JobRecord> job,
+                        coordinator::ReadRecord<v1::JobRecord>(*store, storage::Table::kJobs,
+                                                               coordinator::keys::Job(submitted.job_id())));
+  const discovery::ConstraintCounters local = wire::FromProto(job->local_counters());
+  const discovery::ConstraintCounters global = wire::FromProto(job->global_counters());
+  const double total = std::chrono::duration<double>(Clock::now() - start).count();
+  nlohmann::json out = {
+      {"dataset", args.dataset},
+      {"stream", stream},
+      {"job_id", submitted.job_id()},
+      {"data_dir", args.data_dir},
+      {"frames_read", ingested.frames_received()},
+      {"frames_kept", status.frames()},
+      {"sequences", status.sequences()},
+      {"candidates", status.candidates()},
+      {"partial_models", status.partial_models()},
+      {"objects", status.objects()},
+      {"evaluations", EvaluationsJson(local)},
+      {"global_evaluations", EvaluationsJson(global)},
+      {"counters", {{"local", local.ToJson()}, {"global", global.ToJson()}}},
+      {"seconds", {{"total", total},
+                   {"ingest", ingest_seconds},
+                   {"candidates", status.candidate_seconds()},
+                   {"local", status.local_seconds()},
+                   {"global", status.global_seconds()}}}};
   if (args.json) {
-    nlohmann::json out = pipeline::RunSummaryJson(result);
-    out["data_dir"] = args.data_dir;
     std::cout << out.dump(2) << "\n";
   } else {
-    PrintSummary(result, args.data_dir);
+    PrintSummary(out, stored, args.data_dir);
   }
   return absl::OkStatus();
 }
@@ -131,13 +232,15 @@ void AddRunCommand(CLI::App& app) {
   auto* args = new RunArgs();
   CLI::App* run = app.add_subcommand(
       "run",
-      "Discover objects in an RGB-D stream, in this process: motion filter and sequences, "
-      "candidates, local CSGs per sequence (in parallel), the global object CSG, 3D models.\n"
+      "Discover objects in an RGB-D stream on this machine: the coordinator and workers of the lrod "
+      "service run inside this process over the store in --data-dir. The stream is ingested (motion "
+      "filter, sequences), a job runs candidates and the local CSG of every sequence in parallel, then "
+      "the global object CSG and the 3D models; objects persist in the store and accumulate over runs.\n"
       "DATASET is a folder (TUM RGB-D, Open3D, 7-Scenes/3DMatch, PCD; detected) or a URI such as "
-      "sim:kitchen?minutes=2&seed=3. Results (catalog, PLY per object, candidate masks) go to "
-      "--data-dir; `lrod eval` and `lrod objects list` read them.");
+      "sim:kitchen?minutes=2&seed=3. `lrod eval`, `lrod objects ... --data-dir` read the store; "
+      "--export writes the catalog and one PLY per object to a folder.");
   run->add_option("DATASET", args->dataset, "Dataset folder or URI");
-  run->add_option("--data-dir", args->data_dir, "Where results are stored (default ./lrod-data)");
+  run->add_option("--data-dir", args->data_dir, "The store (created when missing; default ./lrod-data)");
   run->add_option("--export", args->export_dir, "Also write the catalog and PLYs here");
   run->add_option("--constraints", args->constraints,
                   "Local constraint expression (default: motion & seq & support & static & size & "
@@ -147,6 +250,9 @@ void AddRunCommand(CLI::App& app) {
   run->add_option("--config", args->config_file,
                   "JSON configuration file; any subset of what --print-config shows");
   run->add_option("--threads", args->threads, "Worker threads (default: one per core)");
+  run->add_option("--stream", args->stream,
+                  "Name of the stream in the store (default: from DATASET). Running the same stream "
+                  "again re-uses its stored frames and adds a new job");
   run->add_option("--poses", args->poses, "Which poses to use: auto, odometry, groundtruth, none");
   run->add_flag("--json", args->json, "Print a JSON summary instead of the table");
   run->add_flag("--print-config", args->print_config,

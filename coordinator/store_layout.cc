@@ -175,3 +175,23 @@ absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, 
 }
 
 }  // namespace lrod::coordinator
+
+namespace lrod::coordinator {
+
+absl::StatusOr<results::RunResults> ReadDataDir(const std::string& dir, bool load_clouds, uint64_t job_id) {
+  if (!HasStore(dir)) {
+    if (job_id != 0) return absl::InvalidArgumentError(absl::StrCat(dir, " is a results folder: it has no jobs"));
+    results::ReadOptions read;
+    read.load_clouds = load_clouds;
+    return results::ReadResults(dir, read);
+  }
+  LROD_ASSIGN_OR_RETURN(std::unique_ptr<storage::Store> store, OpenDataDir(dir, /*read_only=*/true));
+  if (job_id == 0) {
+    absl::StatusOr<uint64_t> latest = LatestSucceededJob(*store);
+    if (!latest.ok()) return absl::NotFoundError(absl::StrCat(dir, ": ", latest.status().message()));
+    job_id = *latest;
+  }
+  return LoadRunResults(*store, job_id, load_clouds);
+}
+
+}  // namespace lrod::coordinator

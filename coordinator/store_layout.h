@@ -31,3 +31,12 @@ absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, 
                                                    bool load_clouds = true);
 
 }  // namespace lrod::coordinator
+
+namespace lrod::coordinator {
+
+// What `lrod eval`, `lrod objects --data-dir` read: the results of job `job_id` (0 = the latest
+// that succeeded) when `dir` holds a store, else the results folder in `dir` (an --export).
+absl::StatusOr<results::RunResults> ReadDataDir(const std::string& dir, bool load_clouds = true,
+                                                uint64_t job_id = 0);
+
+}  // namespace lrod::coordinator
