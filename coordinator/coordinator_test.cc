@@ -1,0 +1,350 @@
+// The coordinator's logic on the in-memory store with a fake clock: ingest into sequences,
+// idempotent re-ingest and resume, leases, expiry, epochs, the retry budget, duplicate commits,
+// and recovery after a restart.
+
+#include "coordinator/coordinator.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "coordinator/records.h"
+#include "proto/convert.h"
+
+namespace lrod::coordinator {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr int kWidth = 8;
+constexpr int kHeight = 6;
+
+v1::IngestHeader Header(const std::string& stream = "s") {
+  v1::IngestHeader h;
+  h.set_stream(stream);
+  CameraIntrinsics k;
+  k.width = kWidth;
+  k.height = kHeight;
+  k.fx = k.fy = 10.0;
+  k.cx = 3.5;
+  k.cy = 2.5;
+  wire::ToProto(k, h.mutable_intrinsics());
+  return h;
+}
+
+std::string Png(const cv::Mat& image) {
+  std::vector<uchar> bytes;
+  cv::imencode(".png", image, bytes);
+  return std::string(bytes.begin(), bytes.end());
+}
+
+// Frame i of a straight drive at 0.3 m/s, 22 fps; images on every frame when `images`.
+v1::FrameData DriveFrame(uint64_t i, bool images = true) {
+  v1::FrameData f;
+  f.set_index(i);
+  f.set_timestamp(i / 22.0);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation().z() = 0.3 * i / 22.0;
+  wire::ToProto(pose, f.mutable_pose());
+  f.set_source("frame-" + std::to_string(i));
+  if (images) {
+    f.set_color(Png(cv::Mat(kHeight, kWidth, CV_8UC3, cv::Scalar(10, 20, 30))));
+    f.set_depth(Png(cv::Mat(kHeight, kWidth, CV_16UC1, cv::Scalar(5000))));
+    f.set_depth_scale(5000.0);
+  }
+  return f;
+}
+
+class CoordinatorTest : public ::testing::Test {
+ protected:
+  void SetUp() override { Reopen(); }
+
+  void Reopen() {
+    coordinator_.reset();
+    CoordinatorOptions options;
+    options.background_threads = false;
+    options.lease_ms = 1000;
+    options.default_max_attempts = 3;
+    auto c = Coordinator::Open(store_.get(), &clock_, options);
+    ASSERT_TRUE(c.ok()) << c.status();
+    coordinator_ = std::move(*c);
+  }
+
+  absl::StatusOr<v1::IngestReply> IngestFrames(uint64_t begin, uint64_t end, const std::string& stream = "s") {
+    auto session = coordinator_->StartIngest(Header(stream));
+    if (!session.ok()) return session.status();
+    for (uint64_t i = begin; i < end; ++i) {
+      absl::Status added = (*session)->Add(DriveFrame(i));
+      if (!added.ok()) return added;
+    }
+    return (*session)->Finish();
+  }
+
+  std::vector<v1::SequenceRecord> Sequences(const std::string& stream = "s") {
+    std::vector<v1::SequenceRecord> out;
+    EXPECT_TRUE(store_
+                    ->ScanPrefix(storage::Table::kSequences, keys::SequencePrefix(stream),
+                                 [&](std::string_view, std::string_view v) {
+                                   v1::SequenceRecord r;
+                                   r.ParseFromArray(v.data(), static_cast<int>(v.size()));
+                                   out.push_back(r);
+                                   return true;
+                                 })
+                    .ok());
+    return out;
+  }
+
+  v1::WorkerIdentity Register() {
+    auto reply = coordinator_->RegisterWorker({});
+    EXPECT_TRUE(reply.ok());
+    v1::WorkerIdentity w;
+    w.set_worker_id(reply->worker_id());
+    w.set_incarnation(reply->incarnation());
+    return w;
+  }
+
+  uint64_t Submit(uint32_t max_attempts = 0) {
+    v1::SubmitJobRequest request;
+    request.add_streams("s");
+    request.set_max_attempts(max_attempts);
+    auto id = coordinator_->SubmitJob(request);
+    EXPECT_TRUE(id.ok()) << id.status();
+    return id.ok() ? *id : 0;
+  }
+
+  v1::CompleteTaskRequest Commit(const v1::WorkerIdentity& w, uint64_t task, uint64_t epoch) {
+    v1::CompleteTaskRequest r;
+    *r.mutable_worker() = w;
+    r.mutable_lease()->set_task_id(task);
+    r.mutable_lease()->set_epoch(epoch);
+    r.mutable_result()->set_candidates(7);
+    return r;
+  }
+
+  std::unique_ptr<storage::Store> store_ = storage::NewMemoryStore();
+  FakeClock clock_;
+  std::unique_ptr<Coordinator> coordinator_;
+};
+
+TEST_F(CoordinatorTest, IngestStoresKeptFramesBySequence) {
+  // 0.3 m/s at 22 fps: a frame is kept every 6th frame (6 x 13.6 mm > 80 mm), 50 per sequence.
+  auto reply = IngestFrames(0, 700);
+  ASSERT_TRUE(reply.ok()) << reply.status();
+  EXPECT_EQ(reply->frames_received(), 700u);
+  EXPECT_EQ(reply->frames_durable(), 700u);
+  EXPECT_EQ(reply->frames_duplicate(), 0u);
+  const std::vector<v1::SequenceRecord> seqs = Sequences();
+  ASSERT_EQ(seqs.size(), reply->sequences_closed());
+  uint64_t kept = 0;
+  for (const auto& s : seqs) {
+    EXPECT_TRUE(s.closed());
+    EXPECT_LE(s.frames(), 50u);
+    EXPECT_EQ(static_cast<uint64_t>(s.frame_indices_size()), s.frames());
+    kept += s.frames();
+  }
+  EXPECT_EQ(kept, reply->frames_kept());
+  EXPECT_EQ(seqs.front().frames(), 50u);
+}
+
+TEST_F(CoordinatorTest, ReingestIsANoOp) {
+  ASSERT_TRUE(IngestFrames(0, 300).ok());
+  const auto before = Sequences();
+  auto again = IngestFrames(0, 300);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->frames_duplicate(), 300u);
+  EXPECT_EQ(again->frames_kept(), 0u);
+  EXPECT_EQ(again->frames_durable(), 300u);
+  const auto after = Sequences();
+  ASSERT_EQ(after.size(), before.size());
+  for (size_t i = 0; i < after.size(); ++i) EXPECT_EQ(after[i].SerializeAsString(), before[i].SerializeAsString());
+}
+
+// An ingest that broke off and is sent again from the start gives the sequences of an
+// uninterrupted one, also across a coordinator restart.
+TEST_F(CoordinatorTest, ResumedIngestEqualsUninterrupted) {
+  ASSERT_TRUE(IngestFrames(0, 400, "whole").ok());
+  {
+    auto session = coordinator_->StartIngest(Header("cut"));
+    ASSERT_TRUE(session.ok());
+    for (uint64_t i = 0; i < 173; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
+    ASSERT_TRUE((*session)->Abandon().ok());
+  }
+  Reopen();
+  auto resumed = IngestFrames(0, 400, "cut");
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  EXPECT_EQ(resumed->frames_duplicate(), 173u);
+  const auto whole = Sequences("whole");
+  auto cut = Sequences("cut");
+  ASSERT_EQ(cut.size(), whole.size());
+  for (size_t i = 0; i < cut.size(); ++i) {
+    cut[i].set_stream("whole");
+    EXPECT_EQ(cut[i].SerializeAsString(), whole[i].SerializeAsString()) << "sequence " << i;
+  }
+}
+
+TEST_F(CoordinatorTest, KeptFrameWithoutImagesIsRefusedNamingIt) {
+  auto session = coordinator_->StartIngest(Header());
+  ASSERT_TRUE(session.ok());
+  ASSERT_TRUE((*session)->Add(DriveFrame(0, /*images=*/false)).ok() == false);
+  auto again = coordinator_->StartIngest(Header());
+  EXPECT_EQ(again.status().code(), absl::StatusCode::kFailedPrecondition);  // still ingesting
+  session->reset();
+  auto fresh = coordinator_->StartIngest(Header());
+  ASSERT_TRUE(fresh.ok());
+  absl::Status s = (*fresh)->Add(DriveFrame(0, false));
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(s.message()), HasSubstr("frame 0 (frame-0)"));
+  EXPECT_THAT(std::string(s.message()), HasSubstr("without images"));
+}
+
+TEST_F(CoordinatorTest, WrongImageSizeIsRefused) {
+  auto session = coordinator_->StartIngest(Header());
+  ASSERT_TRUE(session.ok());
+  v1::FrameData f = DriveFrame(0);
+  f.set_color(Png(cv::Mat(kHeight + 1, kWidth, CV_8UC3, cv::Scalar(0, 0, 0))));
+  absl::Status s = (*session)->Add(f);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(s.message()), HasSubstr("8x7"));
+}
+
+TEST_F(CoordinatorTest, OtherMotionOptionsForAStoredStreamAreRefused) {
+  ASSERT_TRUE(IngestFrames(0, 50).ok());
+  v1::IngestHeader h = Header();
+  h.set_motion_options_json(R"({"gamma_min": 0.1})");
+  EXPECT_EQ(coordinator_->StartIngest(h).status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
+TEST_F(CoordinatorTest, ExpiredLeaseGoesBackAndItsEpochIsStale) {
+  ASSERT_TRUE(IngestFrames(0, 120).ok());
+  const uint64_t job = Submit();
+  const v1::WorkerIdentity a = Register(), b = Register();
+  auto first = coordinator_->LeaseTask(a);
+  ASSERT_TRUE(first.ok() && first->has_task());
+  const v1::TaskAssignment task = first->task();
+  EXPECT_EQ(task.epoch(), 1u);
+  clock_.AdvanceMs(1001);
+  coordinator_->ExpireLeases();
+  // Job has 2 or 3 tasks; lease until we get the expired one back.
+  v1::TaskAssignment again;
+  for (;;) {
+    auto r = coordinator_->LeaseTask(b);
+    ASSERT_TRUE(r.ok() && r->has_task());
+    if (r->task().task_id() == task.task_id()) {
+      again = r->task();
+      break;
+    }
+  }
+  EXPECT_EQ(again.epoch(), 2u);
+  auto stale = coordinator_->CompleteTask(Commit(a, task.task_id(), 1));
+  EXPECT_EQ(stale.status().code(), absl::StatusCode::kAborted);
+  EXPECT_THAT(std::string(stale.status().message()), HasSubstr("refused"));
+  auto ok = coordinator_->CompleteTask(Commit(b, again.task_id(), 2));
+  ASSERT_TRUE(ok.ok()) << ok.status();
+  EXPECT_FALSE(ok->duplicate());
+  const v1::JobStatus s1 = *coordinator_->GetJob(job);
+  auto dup = coordinator_->CompleteTask(Commit(b, again.task_id(), 2));
+  ASSERT_TRUE(dup.ok());
+  EXPECT_TRUE(dup->duplicate());
+  const v1::JobStatus s2 = *coordinator_->GetJob(job);
+  EXPECT_EQ(s2.candidates(), s1.candidates());
+  EXPECT_EQ(s2.tasks_done(), s1.tasks_done());
+  EXPECT_EQ(s1.candidates(), 7u);
+}
+
+TEST_F(CoordinatorTest, HeartbeatsKeepTheLease) {
+  ASSERT_TRUE(IngestFrames(0, 60).ok());
+  Submit();
+  const v1::WorkerIdentity w = Register();
+  auto lease = coordinator_->LeaseTask(w);
+  ASSERT_TRUE(lease.ok() && lease->has_task());
+  for (int i = 0; i < 5; ++i) {
+    clock_.AdvanceMs(800);
+    v1::HeartbeatRequest hb;
+    *hb.mutable_worker() = w;
+    hb.add_leases()->set_task_id(lease->task().task_id());
+    hb.mutable_leases(0)->set_epoch(lease->task().epoch());
+    auto reply = coordinator_->Heartbeat(hb);
+    ASSERT_TRUE(reply.ok());
+    EXPECT_EQ(reply->renewed_size(), 1);
+    coordinator_->ExpireLeases();
+  }
+  EXPECT_TRUE(coordinator_->CompleteTask(Commit(w, lease->task().task_id(), lease->task().epoch())).ok());
+}
+
+TEST_F(CoordinatorTest, SpentRetryBudgetFailsTheJobNamingTheTask) {
+  ASSERT_TRUE(IngestFrames(0, 60).ok());
+  const uint64_t job = Submit(/*max_attempts=*/2);
+  const v1::WorkerIdentity w = Register();
+  uint64_t task_id = 0;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    auto lease = coordinator_->LeaseTask(w);
+    ASSERT_TRUE(lease.ok() && lease->has_task());
+    task_id = lease->task().task_id();
+    v1::FailTaskRequest fail;
+    *fail.mutable_worker() = w;
+    fail.mutable_lease()->set_task_id(task_id);
+    fail.mutable_lease()->set_epoch(lease->task().epoch());
+    fail.set_error("disk on fire");
+    fail.set_retryable(true);
+    ASSERT_TRUE(coordinator_->FailTask(fail).ok());
+  }
+  const v1::JobStatus s = *coordinator_->GetJob(job);
+  EXPECT_EQ(s.state(), v1::JOB_STATE_FAILED);
+  EXPECT_THAT(s.error(), HasSubstr("task " + std::to_string(task_id)));
+  EXPECT_THAT(s.error(), HasSubstr("2 attempts"));
+  EXPECT_THAT(s.error(), HasSubstr("disk on fire"));
+}
+
+TEST_F(CoordinatorTest, RestartRequeuesLeasesUnderANewEpochAndForgetsWorkers) {
+  ASSERT_TRUE(IngestFrames(0, 60).ok());
+  const uint64_t job = Submit();
+  const v1::WorkerIdentity w = Register();
+  auto lease = coordinator_->LeaseTask(w);
+  ASSERT_TRUE(lease.ok() && lease->has_task());
+  Reopen();
+  EXPECT_EQ(coordinator_->LeaseTask(w).status().code(), absl::StatusCode::kUnauthenticated);
+  auto stale = coordinator_->CompleteTask(Commit(w, lease->task().task_id(), lease->task().epoch()));
+  EXPECT_FALSE(stale.ok());
+  const v1::WorkerIdentity again = Register();
+  EXPECT_NE(again.incarnation(), w.incarnation());
+  auto lease2 = coordinator_->LeaseTask(again);
+  ASSERT_TRUE(lease2.ok() && lease2->has_task());
+  EXPECT_EQ(lease2->task().task_id(), lease->task().task_id());
+  EXPECT_EQ(lease2->task().epoch(), lease->task().epoch() + 2);  // +1 at restart, +1 leased
+  EXPECT_EQ(coordinator_->GetJob(job)->state(), v1::JOB_STATE_RUNNING);
+}
+
+TEST_F(CoordinatorTest, JobWithEveryTaskDoneRunsTheGlobalStepAndSucceeds) {
+  ASSERT_TRUE(IngestFrames(0, 120).ok());
+  const uint64_t job = Submit();
+  const v1::WorkerIdentity w = Register();
+  for (;;) {
+    auto lease = coordinator_->LeaseTask(w);
+    ASSERT_TRUE(lease.ok());
+    if (!lease->has_task()) break;
+    ASSERT_TRUE(coordinator_->CompleteTask(Commit(w, lease->task().task_id(), lease->task().epoch())).ok());
+  }
+  coordinator_->RunPendingGlobalSteps();
+  const v1::JobStatus s = *coordinator_->GetJob(job);
+  EXPECT_EQ(s.state(), v1::JOB_STATE_SUCCEEDED) << s.error();
+  EXPECT_EQ(s.tasks_done(), s.tasks_total());
+  EXPECT_EQ(s.objects(), 0u);
+  Reopen();
+  EXPECT_EQ(coordinator_->GetJob(job)->state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST_F(CoordinatorTest, SubmitErrors) {
+  v1::SubmitJobRequest r;
+  EXPECT_EQ(coordinator_->SubmitJob(r).status().code(), absl::StatusCode::kInvalidArgument);
+  r.add_streams("nope");
+  EXPECT_EQ(coordinator_->SubmitJob(r).status().code(), absl::StatusCode::kNotFound);
+  ASSERT_TRUE(IngestFrames(0, 60).ok());
+  r.set_streams(0, "s");
+  r.set_constraints("motion & nonsense");
+  auto bad = coordinator_->SubmitJob(r);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.status().message()), HasSubstr("nonsense"));
+}
+
+}  // namespace
+}  // namespace lrod::coordinator
