@@ -23,6 +23,7 @@
 #include "coordinator/records.h"
 #include "coordinator/service.h"
 #include "coordinator/store_layout.h"
+#include "discovery/registry.h"
 #include "pipeline/pipeline.h"
 #include "proto/convert.h"
 #include "proto/grpc_util.h"
@@ -67,6 +68,18 @@ absl::StatusOr<pipeline::PipelineOptions> LoadOptions(const RunArgs& args) {
   if (args.threads >= 0) options->threads = args.threads;
   if (!args.poses.empty()) options->dataset.poses = args.poses;
   LROD_RETURN_IF_ERROR(options->Validate());
+  // Expressions are checked before anything is read or stored.
+  const auto& registry = discovery::ConstraintRegistry::Builtin();
+  if (auto local = discovery::BoundExpression::Parse(options->local.expression, registry,
+                                                     options->local.constraint_options);
+      !local.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("--constraints: ", local.status().message()));
+  }
+  if (auto global = discovery::BoundExpression::Parse(options->global.expression, registry,
+                                                      options->global.constraint_options);
+      !global.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("--global-constraints: ", global.status().message()));
+  }
   return options;
 }
 

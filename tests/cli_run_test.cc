@@ -35,7 +35,8 @@ nlohmann::json Objects(const fs::path& dir) {
 
 TEST(CliRun, SameObjectsWithOneAndTwoThreadsAndEvalReadsThem) {
   const fs::path one = FreshDir("one"), two = FreshDir("two");
-  const auto r1 = RunCommand(LrodBinary() + " run " + kStream + " --threads 1 --json --data-dir " + one.string());
+  const auto r1 = RunCommand(LrodBinary() + " run " + kStream + " --threads 1 --json --data-dir " + one.string() +
+                             " --export " + (one / "export").string());
   ASSERT_EQ(r1.exit_code, 0) << r1.err;
   const auto summary = nlohmann::json::parse(r1.out);
   for (const char* key : {"frames_read", "frames_kept", "sequences", "candidates", "partial_models",
@@ -54,15 +55,20 @@ TEST(CliRun, SameObjectsWithOneAndTwoThreadsAndEvalReadsThem) {
   EXPECT_EQ(summary["evaluations"]["motion"], summary["candidates"]);
   EXPECT_LE(summary["evaluations"]["app"].get<int>(), summary["evaluations"]["seq"].get<int>());
 
-  const auto r2 = RunCommand(LrodBinary() + " run " + kStream + " --threads 2 --json --data-dir " + two.string());
+  const auto r2 = RunCommand(LrodBinary() + " run " + kStream + " --threads 2 --json --data-dir " + two.string() +
+                             " --export " + (two / "export").string());
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   EXPECT_EQ(Objects(one), Objects(two));
-  // The models themselves, byte for byte.
+  // The models themselves and the candidate masks, byte for byte, in what both runs exported.
   for (const auto& o : Objects(one)) {
     const std::string ply = o["ply"];
-    EXPECT_EQ(ReadWholeFile(one / ply), ReadWholeFile(two / ply)) << ply;
+    EXPECT_EQ(ReadWholeFile(one / "export" / ply), ReadWholeFile(two / "export" / ply)) << ply;
   }
-  EXPECT_EQ(ReadWholeFile(one / "candidates.jsonl"), ReadWholeFile(two / "candidates.jsonl"));
+  EXPECT_EQ(ReadWholeFile(one / "export" / "candidates.jsonl"), ReadWholeFile(two / "export" / "candidates.jsonl"));
+  EXPECT_TRUE(fs::exists(two / "export" / "catalog.json"));
+  const auto eval_export = RunCommand(LrodBinary() + " eval --json --gt " + kStream + " --data-dir " +
+                                      (two / "export").string());
+  ASSERT_EQ(eval_export.exit_code, 0) << eval_export.err;
 
   const auto listed = Objects(one);
   ASSERT_EQ(listed.size(), summary["objects"].get<size_t>());
@@ -75,6 +81,17 @@ TEST(CliRun, SameObjectsWithOneAndTwoThreadsAndEvalReadsThem) {
   EXPECT_EQ(report["models"], summary["objects"]);
   // Candidates are segments of one object almost always (they were 100% pure on mOSD).
   EXPECT_GT(report["candidate_purity"].get<double>(), 0.8);
+  // The same models from the store and from the exported folder.
+  EXPECT_EQ(nlohmann::json::parse(eval_export.out)["avg_f1"], report["avg_f1"]);
+
+  // Objects persist: a second run on the same store reuses the stored frames (nothing new is
+  // ingested) and adds its objects to the first run's.
+  const auto again = RunCommand(LrodBinary() + " run " + kStream + " --json --data-dir " + one.string());
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const auto second = nlohmann::json::parse(again.out);
+  EXPECT_EQ(second["job_id"], 2);
+  EXPECT_EQ(second["objects"], summary["objects"]);
+  EXPECT_EQ(Objects(one).size(), 2 * summary["objects"].get<size_t>());
   fs::remove_all(one);
   fs::remove_all(two);
 }
