@@ -6,6 +6,7 @@
 #include <regex>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
@@ -581,6 +582,8 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     queue_.push_back(t.task_id());
     tasks_[t.task_id()] = std::move(t);
   }
+  spdlog::info("job {}: {} tasks over {} kept frames of {}", job_id, created.size(), frames,
+               absl::StrJoin(request.streams(), ","));
   jobs_[job_id] = std::move(job);
   changed_.notify_all();
   return job_id;
@@ -698,6 +701,7 @@ absl::StatusOr<v1::LeaseTaskReply> Coordinator::LeaseTask(const v1::WorkerIdenti
     }
     queue_.pop_front();
     t = leased;
+    spdlog::info("task {} (job {}): leased to worker {}, epoch {}", t.task_id(), t.job_id(), t.worker_id(), t.epoch());
     if (!first_lease) ++job.version;
     changed_.notify_all();
 
@@ -846,6 +850,8 @@ absl::StatusOr<v1::CompleteTaskReply> Coordinator::CompleteTask(const v1::Comple
     return written;
   }
   t = done;
+  spdlog::info("task {} (job {}): done, {} partial models", t.task_id(), t.job_id(),
+               stored.result().partial_models_size());
   MaybeScheduleGlobalLocked(job);
   changed_.notify_all();
   return reply;
@@ -890,6 +896,7 @@ void Coordinator::FailAttemptLocked(v1::TaskRecord& task, const std::string& err
 
 void Coordinator::FailJobLocked(JobState& job, const std::string& error, WriteBatch& batch) {
   if (Finished(job.record.state())) return;
+  spdlog::error("job {}: FAILED: {}", job.record.job_id(), error);
   job.record.set_state(v1::JOB_STATE_FAILED);
   job.record.set_error(error);
   job.record.set_finished_ms(clock_->NowMs());
@@ -911,6 +918,7 @@ void Coordinator::ExpireLeases() {
   for (auto& [id, t] : tasks_) {
     if (t.state() != v1::TASK_STATE_LEASED || t.lease_deadline_ms() > now) continue;
     before.emplace_back(id, t);
+    spdlog::warn("task {}: lease expired (worker {} stopped renewing it)", id, t.worker_id());
     FailAttemptLocked(t, absl::StrCat("lease expired: worker ", t.worker_id(),
                                       " stopped renewing it"), true, batch);
   }
@@ -995,8 +1003,13 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
     record = jobs_[job_id].record;
   }
   if (Finished(record.state())) return absl::OkStatus();
-  LROD_ASSIGN_OR_RETURN(pipeline::PipelineOptions options,
-                        pipeline::OptionsFromJson(nlohmann::json::parse(record.config_json())));
+  nlohmann::json config;
+  try {
+    config = nlohmann::json::parse(record.config_json());
+  } catch (const nlohmann::json::exception& e) {
+    return absl::DataLossError(absl::StrCat("job ", job_id, ": stored configuration: ", e.what()));
+  }
+  LROD_ASSIGN_OR_RETURN(pipeline::PipelineOptions options, pipeline::OptionsFromJson(config));
   LROD_ASSIGN_OR_RETURN(discovery::BoundExpression theta,
                         discovery::BoundExpression::Parse(options.global.expression,
                                                           discovery::ConstraintRegistry::Builtin(),
@@ -1064,7 +1077,10 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   if (!written.ok()) {
     meta_ = meta_before;
     job.record = job_before;
+    return written;
   }
+  spdlog::info("job {}: SUCCEEDED, {} objects from {} partial models (global step {:.2f} s)", job_id,
+               global.objects.size(), partials.size(), seconds);
   return written;
 }
 

@@ -17,3 +17,9 @@ add_dependencies(cli_run_test lrod)
 # The simulator's folder and its sim: URI read back through OpenDataset.
 lrod_test(sim_folder_vs_uri_test SOURCES sim_folder_vs_uri_test.cc LABEL integration
   DEPS lrod_dataset lrod_sim)
+
+# The service across processes: coordinator + workers on loopback = embedded run, with workers
+# and the coordinator killed mid-job; stale leases; duplicate commits; object filters.
+lrod_test(cluster_test SOURCES cluster_test.cc LABEL integration TIMEOUT 900
+  DEPS lrod_grpc_util lrod_proto nlohmann_json::nlohmann_json)
+add_dependencies(cluster_test lrod lrod-coordinator lrod-worker)
