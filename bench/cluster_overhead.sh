@@ -41,7 +41,8 @@ for r in $(seq 1 "$repeats"); do
   t1=$(now)
   cluster=$(echo "$t1 - $t0" | bc)
   "$lrod" objects list --json --coordinator 127.0.0.1:$port | objects_key > "$work/c.key"
-  kill -TERM $coordinator; wait $coordinator || true
+  # /usr/bin/time does not forward signals: stop its child, the coordinator.
+  kill -TERM "$(pgrep -P $coordinator)"; wait $coordinator || true
   kill $(jobs -p) 2>/dev/null || true; wait 2>/dev/null || true
   rss=$(( $(cat "$work/rss" | tail -1) / 1024 ))
   same=$(cmp -s "$work/e.key" "$work/c.key" && echo yes || echo NO)
