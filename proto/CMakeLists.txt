@@ -21,3 +21,10 @@ add_custom_command(
 add_library(lrod_proto STATIC ${LROD_PROTO_OUT}/lrod.pb.cc ${LROD_PROTO_OUT}/lrod.grpc.pb.cc)
 target_include_directories(lrod_proto PUBLIC ${PROJECT_BINARY_DIR})
 target_link_libraries(lrod_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+# Conversions between the in-memory types and their wire / storage form (convert.h).
+lrod_library(lrod_wire
+  SOURCES convert.cc
+  DEPS lrod_proto lrod_dataset lrod_discovery opencv_core opencv_imgcodecs Eigen3::Eigen
+       absl::status absl::statusor absl::strings)
+lrod_test(proto_convert_test SOURCES convert_test.cc LABEL unit DEPS lrod_wire)
