@@ -535,7 +535,7 @@ void ToProto(const discovery::PartialModel& model, v1::PartialModelData* out) {
   out->set_first_seen(model.first_seen);
   out->set_last_seen(model.last_seen);
   ToProto(model.model, out->mutable_model());
-  ToProto(model.descriptor, out->mutable_descriptor_candidate());
+  ToProto(model.descriptor, out->mutable_global_descriptor());
 }
 
 absl::StatusOr<discovery::PartialModel> FromProto(const v1::PartialModelData& data) {
@@ -558,8 +558,8 @@ absl::StatusOr<discovery::PartialModel> FromProto(const v1::PartialModelData& da
   absl::StatusOr<discovery::PointModel> points = FromProto(data.model());
   if (!points.ok()) return WithContext(points.status(), "PartialModelData.model");
   model.model = std::move(*points);
-  absl::StatusOr<discovery::Candidate> descriptor = FromProto(data.descriptor_candidate());
-  if (!descriptor.ok()) return WithContext(descriptor.status(), "PartialModelData.descriptor_candidate");
+  absl::StatusOr<discovery::Candidate> descriptor = FromProto(data.global_descriptor());
+  if (!descriptor.ok()) return WithContext(descriptor.status(), "PartialModelData.global_descriptor");
   model.descriptor = std::move(*descriptor);
   return model;
 }

@@ -627,9 +627,9 @@ TEST(PartialModelConversion, ErrorsNameTheNestedField) {
   ASSERT_TRUE(FromProto(good).ok());
 
   v1::PartialModelData m = good;
-  m.mutable_descriptor_candidate()->mutable_points_world()->resize(13);
+  m.mutable_global_descriptor()->mutable_points_world()->resize(13);
   ExpectInvalid(FromProto(m).status(),
-                {"PartialModelData.descriptor_candidate: CandidateData.points_world", "13 bytes"});
+                {"PartialModelData.global_descriptor: CandidateData.points_world", "13 bytes"});
 
   m = good;
   m.mutable_model()->mutable_points()->resize(7);
