@@ -29,3 +29,10 @@ lrod_library(lrod_grpc_util SOURCES grpc_util.cc DEPS lrod_proto gRPC::grpc++ ab
 # client's --data-dir mode.
 lrod_library(lrod_object_filter SOURCES object_filter.cc DEPS lrod_proto absl::status absl::strings)
 lrod_test(object_filter_test SOURCES object_filter_test.cc LABEL unit DEPS lrod_object_filter)
+
+# Conversions between the in-memory types and their wire / storage form (convert.h).
+lrod_library(lrod_wire
+  SOURCES convert.cc
+  DEPS lrod_proto lrod_dataset lrod_discovery opencv_core opencv_imgcodecs Eigen3::Eigen
+       absl::status absl::statusor absl::strings)
+lrod_test(proto_convert_test SOURCES convert_test.cc LABEL unit DEPS lrod_wire)
