@@ -24,3 +24,8 @@ target_link_libraries(lrod_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
 
 # gRPC conventions shared by every process (status conversion, message limits, channels).
 lrod_library(lrod_grpc_util SOURCES grpc_util.cc DEPS lrod_proto gRPC::grpc++ absl::status)
+
+# What a v1::ObjectFilter means (validation and matching), shared by the coordinator and the
+# client's --data-dir mode.
+lrod_library(lrod_object_filter SOURCES object_filter.cc DEPS lrod_proto absl::status absl::strings)
+lrod_test(object_filter_test SOURCES object_filter_test.cc LABEL unit DEPS lrod_object_filter)
