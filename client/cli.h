@@ -19,6 +19,8 @@ using CommandResult = absl::Status;
 void OnRun(CLI::App* sub, std::function<CommandResult()> fn);
 
 // Adders, one per command family (client/cmd_*.cc).
+// ingest, submit, status, jobs, cancel: the client of a running coordinator (cmd_cluster.cc).
+void AddClusterCommands(CLI::App& app);
 void AddConstraintsCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 void AddObjectsCommand(CLI::App& app);

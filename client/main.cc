@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
       "builds a 3D model of each and keeps them in a persistent object database."};
   app.set_version_flag("--version", std::string("lrod ") + LROD_VERSION);
   app.require_subcommand(1);
+  lrod::cli::AddClusterCommands(app);
   lrod::cli::AddConstraintsCommand(app);
   lrod::cli::AddEvalCommand(app);
   lrod::cli::AddObjectsCommand(app);

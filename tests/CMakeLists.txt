@@ -17,3 +17,9 @@ add_dependencies(cli_run_test lrod)
 # The simulator's folder and its sim: URI read back through OpenDataset.
 lrod_test(sim_folder_vs_uri_test SOURCES sim_folder_vs_uri_test.cc LABEL integration
   DEPS lrod_dataset lrod_sim)
+
+# The client commands: usage errors, --help, an unreachable coordinator, objects on a results
+# folder, and ingest/submit/status/jobs/cancel/objects against a fake coordinator in the test.
+lrod_test(cli_cluster_test SOURCES cli_cluster_test.cc LABEL integration
+  DEPS lrod_proto lrod_grpc_util lrod_object_filter lrod_results nlohmann_json::nlohmann_json)
+add_dependencies(cli_cluster_test lrod)
