@@ -102,6 +102,19 @@ class FakeCoordinator final : public v1::Coordinator::Service {
     return grpc::Status::OK;
   }
 
+  grpc::Status Ingest(grpc::ServerContext*, grpc::ServerReader<v1::IngestRequest>* reader,
+                      v1::IngestReply* reply) override {
+    std::lock_guard<std::mutex> lock(mutex);
+    v1::IngestRequest request;
+    ingested.clear();
+    while (reader->Read(&request)) ingested.push_back(request);
+    reply->set_stream(ingested.empty() ? "" : ingested[0].header().stream());
+    reply->set_frames_received(ingested.size() - 1);
+    reply->set_frames_durable(ingested.size() - 1);
+    reply->set_sequences_total(1);
+    return grpc::Status::OK;
+  }
+
   static v1::JobStatus Job(uint64_t id, v1::JobState state) {
     v1::JobStatus s;
     s.set_job_id(id);
@@ -114,6 +127,7 @@ class FakeCoordinator final : public v1::Coordinator::Service {
 
   std::mutex mutex;
   v1::SubmitJobRequest submitted;
+  std::vector<v1::IngestRequest> ingested;
 };
 
 class CliCluster : public ::testing::Test {
@@ -312,6 +326,28 @@ TEST_F(CliCluster, SubmitSendsTheRequestAndPrintsTheJobId) {
   EXPECT_EQ(refused.exit_code, 2);
   EXPECT_NE(refused.err.find(bad.string() + ": "), std::string::npos) << refused.err;
   fs::remove(bad);
+}
+
+TEST_F(CliCluster, IngestSendsTheStreamAndPrintsTheReply) {
+  const fs::path config = fs::temp_directory_path() / ("lrod_cli_ingest_cfg_" + std::to_string(::getpid()) + ".json");
+  { std::ofstream(config) << R"({"motion": {"gamma_min": 0.1}})"; }
+  const auto r = RunCommand(Lrod("ingest --stream day-1 'sim:kitchen?minutes=0.02&seed=1' --json --config " +
+                                 config.string()));
+  fs::remove(config);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto reply = nlohmann::json::parse(r.out);
+  std::lock_guard<std::mutex> lock(service_.mutex);
+  ASSERT_GT(service_.ingested.size(), 10u);
+  EXPECT_EQ(service_.ingested[0].header().stream(), "day-1");
+  EXPECT_EQ(nlohmann::json::parse(service_.ingested[0].header().motion_options_json())["gamma_min"], 0.1);
+  EXPECT_EQ(reply["stream"], "day-1");
+  EXPECT_EQ(reply["frames_received"], service_.ingested.size() - 1);
+  for (const char* key : {"frames_durable", "frames_duplicate", "frames_kept", "sequences_closed",
+                          "sequences_total"}) {
+    EXPECT_TRUE(reply.contains(key)) << key;
+  }
+  EXPECT_TRUE(service_.ingested.back().has_frame());
+  EXPECT_EQ(service_.ingested.back().frame().index(), service_.ingested.size() - 2);
 }
 
 TEST_F(CliCluster, StatusWatchAndJobs) {
