@@ -12,6 +12,7 @@
 #include "absl/strings/str_join.h"
 #include "common/status_macros.h"
 #include "coordinator/records.h"
+#include "coordinator/store_layout.h"
 #include "discovery/global_step.h"
 #include "discovery/motion_filter.h"
 #include "discovery/registry.h"
@@ -1088,42 +1089,15 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
 // Objects
 
 absl::StatusOr<std::vector<v1::ObjectSummary>> Coordinator::ListObjects(const v1::ObjectFilter& filter) const {
-  LROD_RETURN_IF_ERROR(wire::ValidateObjectFilter(filter));
-  std::vector<v1::ObjectSummary> out;
-  absl::Status parse_error;
-  LROD_RETURN_IF_ERROR(store_->Scan(Table::kObjects, "", "", [&](std::string_view key, std::string_view value) {
-    absl::StatusOr<v1::ObjectRecord> r = ParseRecord<v1::ObjectRecord>(value, "objects", key);
-    if (!r.ok()) {
-      parse_error = r.status();
-      return false;
-    }
-    if (wire::ObjectMatches(r->summary(), filter)) out.push_back(r->summary());
-    return true;
-  }));
-  LROD_RETURN_IF_ERROR(parse_error);
-  return out;
+  return ListStoredObjects(*store_, filter);
 }
 
 absl::StatusOr<v1::ObjectDetail> Coordinator::GetObject(uint64_t object_id) const {
-  LROD_ASSIGN_OR_RETURN(std::optional<v1::ObjectRecord> r,
-                        ReadRecord<v1::ObjectRecord>(*store_, Table::kObjects, keys::Object(object_id)));
-  if (!r.has_value()) return absl::NotFoundError(absl::StrCat("no object ", object_id));
-  v1::ObjectDetail detail;
-  *detail.mutable_summary() = r->summary();
-  *detail.mutable_sightings() = r->sightings();
-  *detail.mutable_candidate_ids() = r->candidate_ids();
-  return detail;
+  return GetStoredObject(*store_, object_id);
 }
 
 absl::StatusOr<std::string> Coordinator::ExportObjectPly(uint64_t object_id) const {
-  LROD_ASSIGN_OR_RETURN(std::optional<v1::PointModelData> data,
-                        ReadRecord<v1::PointModelData>(*store_, Table::kObjectModels, keys::Object(object_id)));
-  if (!data.has_value()) return absl::NotFoundError(absl::StrCat("no object ", object_id));
-  LROD_ASSIGN_OR_RETURN(discovery::PointModel model, wire::FromProto(*data));
-  results::ColoredCloud cloud;
-  cloud.points = std::move(model.points);
-  cloud.colors = std::move(model.colors);
-  return results::EncodePly(cloud, absl::StrCat("lrod object ", object_id));
+  return StoredObjectPly(*store_, object_id);
 }
 
 }  // namespace lrod::coordinator

@@ -10,6 +10,8 @@
 #include "coordinator/records.h"
 #include "proto/convert.h"
 #include "proto/ids.h"
+#include "proto/object_filter.h"
+#include "results/ply.h"
 
 namespace lrod::coordinator {
 
@@ -192,6 +194,50 @@ absl::StatusOr<results::RunResults> ReadDataDir(const std::string& dir, bool loa
     job_id = *latest;
   }
   return LoadRunResults(*store, job_id, load_clouds);
+}
+
+}  // namespace lrod::coordinator
+
+namespace lrod::coordinator {
+
+absl::StatusOr<std::vector<v1::ObjectSummary>> ListStoredObjects(const storage::Store& store,
+                                                                 const v1::ObjectFilter& filter) {
+  LROD_RETURN_IF_ERROR(wire::ValidateObjectFilter(filter));
+  std::vector<v1::ObjectSummary> out;
+  absl::Status parse_error;
+  LROD_RETURN_IF_ERROR(store.Scan(Table::kObjects, "", "", [&](std::string_view key, std::string_view value) {
+    absl::StatusOr<v1::ObjectRecord> r = ParseRecord<v1::ObjectRecord>(value, "objects", key);
+    if (!r.ok()) {
+      parse_error = r.status();
+      return false;
+    }
+    if (wire::ObjectMatches(r->summary(), filter)) out.push_back(r->summary());
+    return true;
+  }));
+  LROD_RETURN_IF_ERROR(parse_error);
+  return out;
+}
+
+absl::StatusOr<v1::ObjectDetail> GetStoredObject(const storage::Store& store, uint64_t object_id) {
+  LROD_ASSIGN_OR_RETURN(std::optional<v1::ObjectRecord> r,
+                        ReadRecord<v1::ObjectRecord>(store, Table::kObjects, keys::Object(object_id)));
+  if (!r.has_value()) return absl::NotFoundError(absl::StrCat("no object ", object_id));
+  v1::ObjectDetail detail;
+  *detail.mutable_summary() = r->summary();
+  *detail.mutable_sightings() = r->sightings();
+  *detail.mutable_candidate_ids() = r->candidate_ids();
+  return detail;
+}
+
+absl::StatusOr<std::string> StoredObjectPly(const storage::Store& store, uint64_t object_id) {
+  LROD_ASSIGN_OR_RETURN(std::optional<v1::PointModelData> data,
+                        ReadRecord<v1::PointModelData>(store, Table::kObjectModels, keys::Object(object_id)));
+  if (!data.has_value()) return absl::NotFoundError(absl::StrCat("no object ", object_id));
+  LROD_ASSIGN_OR_RETURN(discovery::PointModel model, wire::FromProto(*data));
+  results::ColoredCloud cloud;
+  cloud.points = std::move(model.points);
+  cloud.colors = std::move(model.colors);
+  return results::EncodePly(cloud, absl::StrCat("lrod object ", object_id));
 }
 
 }  // namespace lrod::coordinator

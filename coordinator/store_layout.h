@@ -9,6 +9,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "proto/lrod.pb.h"
 #include "results/results.h"
 #include "storage/store.h"
 
@@ -33,6 +34,14 @@ absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, 
 }  // namespace lrod::coordinator
 
 namespace lrod::coordinator {
+
+// Object queries on a store, the same for the coordinator's RPCs and for `lrod objects
+// --data-dir` on a store opened read-only.
+absl::StatusOr<std::vector<v1::ObjectSummary>> ListStoredObjects(const storage::Store& store,
+                                                                 const v1::ObjectFilter& filter);
+absl::StatusOr<v1::ObjectDetail> GetStoredObject(const storage::Store& store, uint64_t object_id);
+// The object's model as a binary PLY.
+absl::StatusOr<std::string> StoredObjectPly(const storage::Store& store, uint64_t object_id);
 
 // What `lrod eval`, `lrod objects --data-dir` read: the results of job `job_id` (0 = the latest
 // that succeeded) when `dir` holds a store, else the results folder in `dir` (an --export).

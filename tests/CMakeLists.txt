@@ -23,3 +23,9 @@ lrod_test(sim_folder_vs_uri_test SOURCES sim_folder_vs_uri_test.cc LABEL integra
 lrod_test(cluster_test SOURCES cluster_test.cc LABEL integration TIMEOUT 900
   DEPS lrod_grpc_util lrod_proto nlohmann_json::nlohmann_json)
 add_dependencies(cluster_test lrod lrod-coordinator lrod-worker)
+
+# The client commands: usage errors, --help, an unreachable coordinator, objects on a results
+# folder, and ingest/submit/status/jobs/cancel/objects against a fake coordinator in the test.
+lrod_test(cli_cluster_test SOURCES cli_cluster_test.cc LABEL integration
+  DEPS lrod_proto lrod_grpc_util lrod_object_filter lrod_results nlohmann_json::nlohmann_json)
+add_dependencies(cli_cluster_test lrod)
