@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_cat.h"
@@ -45,6 +46,7 @@ struct RunArgs {
   int threads = -1;
   bool json = false;
   bool print_config = false;
+  bool verbose = false;
 };
 
 absl::StatusOr<pipeline::PipelineOptions> LoadOptions(const RunArgs& args) {
@@ -135,6 +137,8 @@ absl::Status Run(const RunArgs& args) {
   }
   if (args.dataset.empty()) return absl::InvalidArgumentError("DATASET is required (a path or a sim: URI)");
   LROD_ASSIGN_OR_RETURN(std::unique_ptr<Dataset> dataset, OpenDataset(args.dataset, options.dataset));
+  // The in-process coordinator and worker log what they do only when asked.
+  spdlog::set_level(args.verbose ? spdlog::level::info : spdlog::level::warn);
   const int threads = options.threads > 0 ? options.threads
                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 
@@ -268,6 +272,7 @@ void AddRunCommand(CLI::App& app) {
                   "again re-uses its stored frames and adds a new job");
   run->add_option("--poses", args->poses, "Which poses to use: auto, odometry, groundtruth, none");
   run->add_flag("--json", args->json, "Print a JSON summary instead of the table");
+  run->add_flag("--verbose", args->verbose, "Log the coordinator's and the worker's events (stderr)");
   run->add_flag("--print-config", args->print_config,
                 "Print the effective configuration (defaults, --config, flags) and exit");
   OnRun(run, [args] { return Run(*args); });

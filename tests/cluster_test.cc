@@ -206,6 +206,8 @@ TEST_F(ClusterTest, KilledCoordinatorRestartsAndFinishesTheJob) {
   ASSERT_TRUE(a->WaitForLog("committed", 120s).has_value() || b->WaitForLog("committed", 1s).has_value())
       << a->Log() << b->Log();
   coordinator.process().Kill(SIGKILL);
+  // Killed in the middle: a task was done, the job was not.
+  ASSERT_EQ(coordinator.process().Log().find("SUCCEEDED"), std::string::npos) << coordinator.process().Log();
   coordinator.Start();  // same port, same data directory
   const auto status = Watch(coordinator.address(), job);
   EXPECT_EQ(status["state"], "SUCCEEDED") << status.dump();
