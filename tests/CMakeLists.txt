@@ -29,3 +29,8 @@ add_dependencies(cluster_test lrod lrod-coordinator lrod-worker)
 lrod_test(cli_cluster_test SOURCES cli_cluster_test.cc LABEL integration
   DEPS lrod_proto lrod_grpc_util lrod_object_filter lrod_results nlohmann_json::nlohmann_json)
 add_dependencies(cli_cluster_test lrod)
+
+# `lrod run` through the service gives the objects of the in-memory pipeline.
+lrod_test(service_vs_pipeline_test SOURCES service_vs_pipeline_test.cc LABEL integration TIMEOUT 300
+  DEPS lrod_pipeline lrod_dataset lrod_sim nlohmann_json::nlohmann_json)
+add_dependencies(service_vs_pipeline_test lrod)
