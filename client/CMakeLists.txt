@@ -13,10 +13,10 @@ lrod_library(lrod_client_lib
 
 lrod_executable(lrod
   SOURCES main.cc cmd_common.cc cmd_cluster.cc cmd_constraints.cc cmd_eval.cc cmd_objects.cc
-          cmd_run.cc cmd_sim.cc
+          cmd_run.cc cmd_sim.cc render_model.cc
   DEPS lrod_client_lib lrod_common lrod_discovery lrod_dataset lrod_results lrod_eval
        lrod_pipeline lrod_sim lrod_object_filter lrod_coordinator lrod_worker
-       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json absl::time)
+       CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json absl::time opencv_imgcodecs opencv_imgproc)
 target_include_directories(lrod PRIVATE ${PROJECT_SOURCE_DIR})
 target_compile_definitions(lrod PRIVATE LROD_VERSION="${PROJECT_VERSION}")
 
@@ -25,3 +25,5 @@ lrod_test(client_object_query_test SOURCES object_query_test.cc coordinator_clie
   LABEL unit DEPS lrod_client_core)
 lrod_test(client_ingest_test SOURCES ingest_client_test.cc LABEL unit
   DEPS lrod_client_lib lrod_dataset lrod_sim)
+lrod_test(client_render_test SOURCES render_model_test.cc render_model.cc LABEL unit
+  DEPS lrod_results opencv_core opencv_imgproc opencv_imgcodecs)

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -19,6 +20,7 @@
 #include "client/cli.h"
 #include "client/cmd_common.h"
 #include "client/object_query.h"
+#include "client/render_model.h"
 #include "common/status_macros.h"
 #include "coordinator/store_layout.h"
 #include "results/file_util.h"
@@ -46,6 +48,7 @@ struct ObjectsArgs {
   std::string color;
   double color_tolerance = 0;
   std::string box;
+  int view_pixels = 320;
 };
 
 absl::Status CheckSource(const ObjectsArgs& args) {
@@ -349,6 +352,37 @@ void AddSource(CLI::App* sub, ObjectsArgs* args) {
   args->coordinator.Add(sub, /*required=*/false);
 }
 
+absl::Status Export(const ObjectsArgs& args) {
+  if (args.data_dir.empty()) return ExportRemote(args);
+  return coordinator::HasStore(args.data_dir) ? ExportStore(args) : ExportLocal(args);
+}
+
+// Three orthographic views of the model, through its PLY (from whichever source).
+absl::Status Render(const ObjectsArgs& args) {
+  ObjectsArgs quiet = args;
+  quiet.json = true;
+  quiet.out = args.out + ".ply.lrod-tmp";
+  {
+    // Export prints a line of JSON; keep stdout for our own report.
+    std::ostringstream sink;
+    std::streambuf* saved = std::cout.rdbuf(sink.rdbuf());
+    absl::Status exported = Export(quiet);
+    std::cout.rdbuf(saved);
+    LROD_RETURN_IF_ERROR(exported);
+  }
+  absl::StatusOr<results::ColoredCloud> cloud = results::ReadPly(quiet.out);
+  std::filesystem::remove(quiet.out);
+  LROD_RETURN_IF_ERROR(cloud.status());
+  LROD_RETURN_IF_ERROR(client::WriteViews(*cloud, args.out, args.view_pixels));
+  if (args.json) {
+    std::cout << nlohmann::json{{"id", args.id}, {"out", args.out}, {"points", cloud->points.size()}}.dump() << "\n";
+  } else {
+    std::printf("rendered object %llu (%zu points) to %s\n", static_cast<unsigned long long>(args.id),
+                cloud->points.size(), args.out.c_str());
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace
 
 void AddObjectsCommand(CLI::App& app) {
@@ -417,8 +451,22 @@ void AddObjectsCommand(CLI::App& app) {
   exp->add_flag("--json", export_args->json, "Print {\"id\", \"out\", \"points\" or \"bytes\"}");
   OnRun(exp, [export_args]() -> absl::Status {
     LROD_RETURN_IF_ERROR(CheckSource(*export_args));
-    if (export_args->data_dir.empty()) return ExportRemote(*export_args);
-    return coordinator::HasStore(export_args->data_dir) ? ExportStore(*export_args) : ExportLocal(*export_args);
+    return Export(*export_args);
+  });
+
+  auto* render_args = new ObjectsArgs();
+  CLI::App* render = objects->add_subcommand(
+      "render", "Draw one object's model as an image: three orthographic views side by side (the "
+                "world's x-y, x-z and y-z planes), for a look without a point-cloud viewer");
+  render->add_option("ID", render_args->id, "Object id")->required();
+  AddSource(render, render_args);
+  render->add_option("--out", render_args->out, "Image to write (.png, .jpg)")->required();
+  render->add_option("--view-pixels", render_args->view_pixels, "Side of each view in pixels")
+      ->capture_default_str()->check(CLI::Range(32, 4096));
+  render->add_flag("--json", render_args->json, "Print {\"id\", \"out\", \"points\"}");
+  OnRun(render, [render_args]() -> absl::Status {
+    LROD_RETURN_IF_ERROR(CheckSource(*render_args));
+    return Render(*render_args);
   });
 }
 
