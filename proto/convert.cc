@@ -536,6 +536,14 @@ void ToProto(const discovery::PartialModel& model, v1::PartialModelData* out) {
   out->set_last_seen(model.last_seen);
   ToProto(model.model, out->mutable_model());
   ToProto(model.descriptor, out->mutable_global_descriptor());
+  // The descriptor is normally the model itself seen as a candidate (ModelAsCandidate): its
+  // points are then not carried twice.
+  if (model.descriptor.points_world == model.model.points && model.descriptor.colors == model.model.colors &&
+      !model.model.points.empty()) {
+    out->mutable_global_descriptor()->clear_points_world();
+    out->mutable_global_descriptor()->clear_colors();
+    out->set_descriptor_points_are_model(true);
+  }
 }
 
 absl::StatusOr<discovery::PartialModel> FromProto(const v1::PartialModelData& data) {
@@ -561,6 +569,14 @@ absl::StatusOr<discovery::PartialModel> FromProto(const v1::PartialModelData& da
   absl::StatusOr<discovery::Candidate> descriptor = FromProto(data.global_descriptor());
   if (!descriptor.ok()) return WithContext(descriptor.status(), "PartialModelData.global_descriptor");
   model.descriptor = std::move(*descriptor);
+  if (data.descriptor_points_are_model()) {
+    if (!model.descriptor.points_world.empty()) {
+      return Invalid("PartialModelData.global_descriptor.points_world",
+                     "must be empty when descriptor_points_are_model is set");
+    }
+    model.descriptor.points_world = model.model.points;
+    model.descriptor.colors = model.model.colors;
+  }
   return model;
 }
 

@@ -616,6 +616,30 @@ TEST(PartialModelConversion, RandomModelsRoundTripBitForBit) {
   }
 }
 
+// As the local step makes it, the descriptor is the model seen as a candidate: its points are
+// sent once and come back on both.
+TEST(PartialModelConversion, DescriptorSharingTheModelsPointsCarriesThemOnce) {
+  Random random(16);
+  discovery::PartialModel model;
+  model.id = 7;
+  model.candidate_ids = {1, 2};
+  model.model.points = random.Points(400);
+  model.model.colors = random.Colors(400);
+  model.descriptor = random.Candidate(model.id);
+  model.descriptor.points_camera.clear();
+  const v1::PartialModelData separate = ThroughTheWire<v1::PartialModelData>(model);
+  EXPECT_FALSE(separate.descriptor_points_are_model());
+  model.descriptor.points_world = model.model.points;
+  model.descriptor.colors = model.model.colors;
+  const v1::PartialModelData shared = ThroughTheWire<v1::PartialModelData>(model);
+  EXPECT_TRUE(shared.descriptor_points_are_model());
+  EXPECT_TRUE(shared.global_descriptor().points_world().empty());
+  absl::StatusOr<discovery::PartialModel> back = FromProto(shared);
+  ASSERT_TRUE(back.ok()) << back.status();
+  ExpectSameCandidate(back->descriptor, model.descriptor);
+  ExpectSameBytes(back->model.points, model.model.points, "model points");
+}
+
 TEST(PartialModelConversion, ErrorsNameTheNestedField) {
   Random random(15);
   discovery::PartialModel model;
