@@ -453,6 +453,31 @@ size_t CountCommonKeys(std::span<const uint64_t> a, std::span<const uint64_t> b)
   return common;
 }
 
+size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> to, int tolerance) {
+  if (tolerance <= 0) return CountCommonKeys(from, to);
+  tolerance = std::min(tolerance, 3);
+  size_t near = 0;
+  for (const uint64_t key : from) {
+    const int64_t x = static_cast<int64_t>((key >> 42) & kCellMask);
+    const int64_t y = static_cast<int64_t>((key >> 21) & kCellMask);
+    const int64_t z = static_cast<int64_t>(key & kCellMask);
+    bool found = false;
+    for (int64_t dx = -tolerance; dx <= tolerance && !found; ++dx) {
+      for (int64_t dy = -tolerance; dy <= tolerance && !found; ++dy) {
+        // With z in the low bits, the cells z-t..z+t of one (x, y) column are one key range.
+        const uint64_t column = ((static_cast<uint64_t>(x + dx) & kCellMask) << 42) |
+                                ((static_cast<uint64_t>(y + dy) & kCellMask) << 21);
+        const uint64_t lo = column | (static_cast<uint64_t>(std::max<int64_t>(z - tolerance, 0)) & kCellMask);
+        const uint64_t hi = column | (static_cast<uint64_t>(std::min<int64_t>(z + tolerance, kCellMask)) & kCellMask);
+        const auto it = std::lower_bound(to.begin(), to.end(), lo);
+        found = it != to.end() && *it <= hi;
+      }
+    }
+    near += found;
+  }
+  return near;
+}
+
 FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector3f& viewpoint,
                     const FpfhOptions& options) {
   FpfhSet result;

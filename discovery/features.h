@@ -106,6 +106,9 @@ std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> poi
 VoxelOccupancy ComputeOccupancy(std::span<const Eigen::Vector3f> points, float voxel_size);
 // Number of keys present in both (sorted unique) sets.
 size_t CountCommonKeys(std::span<const uint64_t> a, std::span<const uint64_t> b);
+// Number of keys of `from` with a key of `to` (both sorted unique) at most `tolerance` cells
+// away on every axis (Chebyshev distance); tolerance 0 is CountCommonKeys. tolerance in [0, 3].
+size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> to, int tolerance);
 
 // PCA of `points`: extent (descending), Lalonde shape features, eigenvalues, centroid,
 // num_points; geometry_computed = true. Other fields of `features` are left alone.

@@ -33,18 +33,25 @@ absl::Status StaticConstraint::Options::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("min_overlap must lie in [0, 1), got ", min_overlap));
   }
+  if (tolerance_voxels < 0 || tolerance_voxels > 3) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("tolerance_voxels must lie in [0, 3], got ", tolerance_voxels));
+  }
   return absl::OkStatus();
 }
 
 void to_json(nlohmann::json& j, const StaticConstraint::Options& o) {
-  j = {{"voxel_size", o.voxel_size}, {"min_overlap", o.min_overlap}};
+  j = {{"voxel_size", o.voxel_size},
+       {"min_overlap", o.min_overlap},
+       {"tolerance_voxels", o.tolerance_voxels}};
 }
 
 void from_json(const nlohmann::json& j, StaticConstraint::Options& o) {
-  CheckOptionFields(j, {"voxel_size", "min_overlap"});
+  CheckOptionFields(j, {"voxel_size", "min_overlap", "tolerance_voxels"});
   const StaticConstraint::Options d;
   o.voxel_size = j.value("voxel_size", d.voxel_size);
   o.min_overlap = j.value("min_overlap", d.min_overlap);
+  o.tolerance_voxels = j.value("tolerance_voxels", d.tolerance_voxels);
 }
 
 absl::StatusOr<std::unique_ptr<Constraint>> StaticConstraint::Create(const Options& options) {
@@ -58,7 +65,17 @@ double StaticConstraint::Overlap(const Candidate& a, const Candidate& b) const {
   const VoxelOccupancy& vb = OccupancyOf(b, options_.voxel_size, scratch_b);
   const size_t smaller = std::min(va.keys.size(), vb.keys.size());
   if (smaller == 0) return 0.0;
-  return static_cast<double>(CountCommonKeys(va.keys, vb.keys)) / static_cast<double>(smaller);
+  const int t = options_.tolerance_voxels;
+  size_t near = 0;
+  if (t == 0) {
+    near = CountCommonKeys(va.keys, vb.keys);
+  } else if (va.keys.size() != vb.keys.size()) {
+    const bool a_smaller = va.keys.size() < vb.keys.size();
+    near = a_smaller ? CountKeysNear(va.keys, vb.keys, t) : CountKeysNear(vb.keys, va.keys, t);
+  } else {
+    near = std::max(CountKeysNear(va.keys, vb.keys, t), CountKeysNear(vb.keys, va.keys, t));
+  }
+  return static_cast<double>(near) / static_cast<double>(smaller);
 }
 
 double StaticConstraint::EdgeProbability(const Candidate& a, const Candidate& b) const {

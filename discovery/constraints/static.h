@@ -15,7 +15,9 @@ namespace lrod::discovery {
 
 // Edge, soft: Vi, Vj are the occupied cells of a voxel grid over each candidate's world-frame
 // points; s = |Vi ∩ Vj| / min(|Vi|, |Vj|) (1 when one lies inside the other); p = s when
-// s > min_overlap, else 0. Reads features.occupancy when its voxel size matches, else
+// s > min_overlap, else 0. With tolerance_voxels t > 0 a cell of the smaller set counts when
+// the other set has a cell at most t cells away on every axis (for equal sizes, the larger of
+// the two directions), which absorbs registration error between visits (the global step). Reads features.occupancy when its voxel size matches, else
 // computes the grids on local copies (slow path). No points: 0.
 class StaticConstraint : public Constraint {
  public:
@@ -31,6 +33,9 @@ class StaticConstraint : public Constraint {
     // s_min of the paper: overlaps at or below it give p = 0. Default 0.1: neighbouring objects
     // share at most a boundary layer of cells, a small share of either. In [0, 1).
     float min_overlap = 0.1f;
+    // Cells of slack, see above. Default 0 (exact cells, the local step: one sequence shares one
+    // odometry frame). In [0, 3].
+    int tolerance_voxels = 0;
     absl::Status Validate() const;
   };
   static absl::StatusOr<std::unique_ptr<Constraint>> Create(const Options& options);

@@ -83,6 +83,27 @@ TEST(StaticConstraint, ReadsCachedOccupancyOfTheSameVoxelSize) {
   EXPECT_EQ(b.features.occupancy.voxel_size, 0.02f);  // unchanged by the slow path
 }
 
+TEST(StaticConstraint, ToleranceCountsCellsNextToTheOtherSet) {
+  const Candidate a = CellBox(0, 10, 10, 2);          // x cells 0..9, 200 cells
+  const Candidate beside = CellBox(10, 5, 10, 2);     // x cells 10..14, 100 cells, touching a
+  const Candidate same_size = CellBox(10, 10, 10, 2); // x cells 10..19, 200 cells
+  StaticConstraint::Options o;
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(a, beside), 0.0);
+  o.tolerance_voxels = 1;  // column x = 10 lies next to a: 20 of beside's 100 cells
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(a, beside), 0.2);
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(beside, a), 0.2);
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(a, same_size), 0.1);  // 20 of 200 either way
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(a, a), 1.0);
+  o.tolerance_voxels = 2;  // columns 10 and 11
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(a, beside), 0.4);
+  // A copy shifted by one cell along z (drift between visits) still overlaps completely.
+  std::vector<Eigen::Vector3f> shifted = a.points_world;
+  for (auto& p : shifted) p.z() += 0.02f;
+  o.tolerance_voxels = 1;
+  EXPECT_DOUBLE_EQ(StaticConstraint(o).Overlap(a, CandidateFrom(shifted)), 1.0);
+  EXPECT_DOUBLE_EQ(StaticConstraint(StaticConstraint::Options{}).Overlap(a, CandidateFrom(shifted)), 0.5);
+}
+
 TEST(StaticOptions, ValidationJsonAndRegistry) {
   StaticConstraint::Options o;
   o.voxel_size = 0.0f;
@@ -91,7 +112,11 @@ TEST(StaticOptions, ValidationJsonAndRegistry) {
   o.min_overlap = 1.0f;
   EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("min_overlap"));
   o = StaticConstraint::Options{};
+  o.tolerance_voxels = 4;
+  EXPECT_EQ(std::string(o.Validate().message()), "tolerance_voxels must lie in [0, 3], got 4");
+  o = StaticConstraint::Options{};
   o.voxel_size = 0.05f;
+  o.tolerance_voxels = 2;
   const nlohmann::json j = o;
   EXPECT_EQ(nlohmann::json(j.get<StaticConstraint::Options>()), j);
 
