@@ -1,12 +1,15 @@
 #include "discovery/global_step.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
 #include "common/status_macros.h"
+#include "discovery/constraints/static.h"
 
 namespace lrod::discovery {
 namespace {
@@ -45,6 +48,9 @@ absl::Status GlobalStepOptions::Validate() const {
   if (!(blocking_max_color_distance > 0.0)) {
     return absl::InvalidArgumentError("global.blocking_max_color_distance must be > 0");
   }
+  if (!std::isfinite(blocking_near_distance)) {
+    return absl::InvalidArgumentError("global.blocking_near_distance must be finite");
+  }
   if (min_object_candidates < 1) {
     return absl::InvalidArgumentError("global.min_object_candidates must be >= 1");
   }
@@ -59,6 +65,12 @@ FeatureOptions GlobalStepOptions::Features() const {
     f.global_fpfh =
         FpfhOptions::ForVoxelSize(constraint_options["shape3d"]["voxel_size"].get<float>());
   }
+  // Θstatic reads the occupancy grid at its voxel size; caching it keeps the slow path out.
+  if (constraint_options.contains("static") && constraint_options["static"].contains("voxel_size")) {
+    f.occupancy_voxel_size = constraint_options["static"]["voxel_size"].get<float>();
+  } else {
+    f.occupancy_voxel_size = StaticConstraint::Options{}.voxel_size;
+  }
   return f;
 }
 
@@ -70,17 +82,20 @@ void to_json(nlohmann::json& j, const GlobalStepOptions& o) {
        {"models", o.models},
        {"blocking_max_size_ratio", o.blocking_max_size_ratio},
        {"blocking_max_color_distance", o.blocking_max_color_distance},
+       {"blocking_near_distance", o.blocking_near_distance},
        {"min_object_candidates", o.min_object_candidates}};
 }
 
 void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
   o.expression = j.value("expression", o.expression);
   if (j.contains("constraint_options")) o.constraint_options = j.at("constraint_options");
-  if (j.contains("csg")) o.csg = j.at("csg").get<CsgOptions>();
-  if (j.contains("clustering")) o.clustering = j.at("clustering").get<ClusterOptions>();
+  // In place: a partial object overrides only what it names, keeping this step's defaults.
+  if (j.contains("csg")) from_json(j.at("csg"), o.csg);
+  if (j.contains("clustering")) from_json(j.at("clustering"), o.clustering);
   if (j.contains("models")) o.models = j.at("models").get<ModelOptions>();
   o.blocking_max_size_ratio = j.value("blocking_max_size_ratio", o.blocking_max_size_ratio);
   o.blocking_max_color_distance = j.value("blocking_max_color_distance", o.blocking_max_color_distance);
+  o.blocking_near_distance = j.value("blocking_near_distance", o.blocking_near_distance);
   o.min_object_candidates = j.value("min_object_candidates", o.min_object_candidates);
 }
 
@@ -144,9 +159,44 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
       theta0.edges.push_back({std::min(a, b), std::max(a, b), 1.0});
     }
   }
+  if (options.blocking_near_distance >= 0.0) {
+    // Boxes grown by half the margin each intersect when the grown-by-margin ones would touch.
+    const float half = static_cast<float>(0.5 * options.blocking_near_distance);
+    std::vector<Eigen::Vector3f> lo(n), hi(n);
+    for (size_t i = 0; i < n; ++i) {
+      const auto& points = partial_models[i].model.points;
+      lo[i] = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+      hi[i] = -lo[i];
+      for (const auto& p : points) {
+        lo[i] = lo[i].cwiseMin(p);
+        hi[i] = hi[i].cwiseMax(p);
+      }
+      lo[i] -= Eigen::Vector3f::Constant(half);
+      hi[i] += Eigen::Vector3f::Constant(half);
+    }
+    std::vector<uint32_t> by_x(n);
+    std::iota(by_x.begin(), by_x.end(), 0u);
+    std::stable_sort(by_x.begin(), by_x.end(), [&](uint32_t a, uint32_t b) { return lo[a].x() < lo[b].x(); });
+    for (size_t x = 0; x < n; ++x) {
+      const uint32_t a = by_x[x];
+      if (partial_models[a].model.empty()) continue;
+      for (size_t y = x + 1; y < n && lo[by_x[y]].x() <= hi[a].x(); ++y) {
+        const uint32_t b = by_x[y];
+        if (partial_models[b].model.empty()) continue;
+        if ((lo[a].array() > hi[b].array()).any() || (lo[b].array() > hi[a].array()).any()) continue;
+        theta0.edges.push_back({std::min(a, b), std::max(a, b), 1.0});
+      }
+    }
+  }
   std::sort(theta0.edges.begin(), theta0.edges.end(), [](const CsgEdge& p, const CsgEdge& q) {
     return p.a != q.a ? p.a < q.a : p.b < q.b;
   });
+  // A pair both near and alike is one edge.
+  theta0.edges.erase(std::unique(theta0.edges.begin(), theta0.edges.end(),
+                                 [](const CsgEdge& p, const CsgEdge& q) { return p.a == q.a && p.b == q.b; }),
+                     theta0.edges.end());
+  blocking.passes = theta0.edges.size();
+  blocking.evaluations = blocking.passes + blocking.rejections;
 
   const Csg graph = BuildCsgCascade(nodes, theta0, theta, options.csg, &result.counters);
   result.csg_edges = graph.num_edges();

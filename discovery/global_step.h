@@ -21,16 +21,37 @@
 
 namespace lrod::discovery {
 
-// The paper's Θglobal (Eq. 8).
-inline constexpr char kDefaultGlobalExpression[] = "size & shape & app & shape3d";
+// The paper's Θglobal (Eq. 8) with Θstatic in front: partial models of one object from
+// different visits occupy the same place in the world frame (the scene is static between
+// visits), while look-alikes (twins on different counters) and neighbours do not. On the
+// simulated kitchen (BENCHMARKS.md) size, shape, app and shape3d alone merged look-alikes and
+// left revisits apart: no pair of different objects overlapped by more than 0.5, while most
+// pairs of the same object did. An object moved between visits yields one object per place.
+inline constexpr char kDefaultGlobalExpression[] = "static & size & shape & app & shape3d";
 
 struct GlobalStepOptions {
   // Θglobal. Default kDefaultGlobalExpression.
   std::string expression = kDefaultGlobalExpression;
-  // Options of its constraints. Default: app on 10-bin histograms, shape3d on 3 mm FPFH (§VII-A).
-  nlohmann::json constraint_options = {{"app", {{"bins", 10}}}, {"shape3d", {{"voxel_size", 0.003}}}};
-  CsgOptions csg;
-  ClusterOptions clustering;
+  // Options of its constraints. Default: app on 10-bin histograms, shape3d on 3 mm FPFH (§VII-A);
+  // static on 2 cm cells with 1 cell of tolerance (odometry drift between visits).
+  nlohmann::json constraint_options = {{"app", {{"bins", 10}}},
+                                       {"shape3d", {{"voxel_size", 0.003}}},
+                                       {"static", {{"voxel_size", 0.02}, {"tolerance_voxels", 1}}}};
+  // Default: p_min 0.5 with the each-factor rule, so that every conjunct must pass on its own
+  // (the running product of five soft factors rejected a quarter of the same-object pairs that
+  // each constraint accepted).
+  CsgOptions csg = [] {
+    CsgOptions o;
+    o.cascade_rule = CsgOptions::CascadeRule::kEachFactor;
+    return o;
+  }();
+  // Default: connected components. With Θstatic a component is one place; community detection
+  // split one object's partial models (parts and visits) into several objects.
+  ClusterOptions clustering = [] {
+    ClusterOptions o;
+    o.method = "components";
+    return o;
+  }();
   ModelOptions models;
   // Blocking: two partial models are compared only when their longest dimensions differ by at
   // most this factor. Default 1.5. Must be >= 1.
@@ -38,6 +59,13 @@ struct GlobalStepOptions {
   // ... and their mean colours (CIE-LAB, OpenCV 8-bit scale) lie at most this far apart.
   // Default 60. Must be > 0.
   double blocking_max_color_distance = 60.0;
+  // ... or, whatever their size and colour, when their world-frame bounding boxes grown by this
+  // margin (metres) intersect: revisits of one place, and parts of one object seen from
+  // different sides, which size and colour tell apart (Θstatic then decides). Found by a sweep
+  // over the boxes sorted by x, so the pairs grow with the crowding of a place, not with the
+  // square of the models. Default 0.05 (drift between visits plus a few centimetres); negative
+  // disables it.
+  double blocking_near_distance = 0.05;
   // Objects made of fewer candidates are not stored. Default 2. Must be >= 1.
   int min_object_candidates = 2;
 

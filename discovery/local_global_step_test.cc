@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "discovery/global_step.h"
@@ -119,6 +120,82 @@ TEST(GlobalStep, SameObjectsFromTwoVisitsBecomeOneObjectEach) {
   // red-blue pairs within the size ratio are rejected on colour.
   EXPECT_GT(result->counters.edge["blocking"].rejections, 0u);
   EXPECT_EQ(result->counters.edge["blocking"].passes, 2u);
+}
+
+// One red box seen in `frames` frames of one sequence at `centre`.
+std::vector<Candidate> OneBoxSequence(uint64_t sequence, int frames, const Eigen::Vector3f& centre,
+                                      const Eigen::Vector3f& size) {
+  std::vector<Candidate> out;
+  for (int f = 0; f < frames; ++f) {
+    const uint64_t frame = sequence * 100 + f;
+    out.push_back(MakeCandidate(frame << 12, sequence, frame * 0.5, centre, size, {200, 30, 30}));
+  }
+  return out;
+}
+
+absl::StatusOr<GlobalStepResult> GlobalOver(const std::vector<std::vector<Candidate>>& sequences,
+                                            const GlobalStepOptions& global) {
+  auto theta = BoundExpression::Parse(kExpression, ConstraintRegistry::Builtin());
+  if (!theta.ok()) return theta.status();
+  std::vector<PartialModel> partials;
+  for (const auto& candidates : sequences) {
+    auto local = RunLocalStep(candidates, *theta, LocalStepOptions{}, global.Features());
+    if (!local.ok()) return local.status();
+    for (auto& p : local->partial_models) partials.push_back(std::move(p));
+  }
+  auto global_theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(),
+                                             global.constraint_options);
+  if (!global_theta.ok()) return global_theta.status();
+  return RunGlobalStep(partials, *global_theta, global);
+}
+
+TEST(GlobalStep, LookAlikesInDifferentPlacesStayApart) {
+  // Two identical red boxes a metre apart (twins on two counters), each seen on two visits.
+  const Eigen::Vector3f size(0.2f, 0.12f, 0.15f);
+  const std::vector<std::vector<Candidate>> sequences = {
+      OneBoxSequence(1, 3, {0, 0, 0.8f}, size), OneBoxSequence(2, 3, {1.0f, 0, 0.8f}, size),
+      OneBoxSequence(3, 3, {0.01f, 0, 0.8f}, size), OneBoxSequence(4, 3, {1.01f, 0, 0.8f}, size)};
+  GlobalStepOptions global;
+  auto result = GlobalOver(sequences, global);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->objects.size(), 2u);
+  EXPECT_EQ(result->objects[0].sequence_ids, (std::vector<uint64_t>{1, 3}));
+  EXPECT_EQ(result->objects[1].sequence_ids, (std::vector<uint64_t>{2, 4}));
+  // The paper's Eq. 8 alone sees four equal boxes and makes one object of them.
+  global.expression = "size & shape & app & shape3d";
+  auto appearance_only = GlobalOver(sequences, global);
+  ASSERT_TRUE(appearance_only.ok()) << appearance_only.status();
+  EXPECT_EQ(appearance_only->objects.size(), 1u);
+}
+
+TEST(GlobalStep, BlockingPairsModelsAtOnePlaceWhateverTheirSize) {
+  // A visit that saw the whole 30 cm box and one that saw only its 12 cm end: the longest sides
+  // differ by more than blocking_max_size_ratio, but the models share a place.
+  const std::vector<std::vector<Candidate>> sequences = {
+      OneBoxSequence(1, 3, {0, 0, 0.8f}, {0.3f, 0.12f, 0.15f}),
+      OneBoxSequence(2, 3, {0.09f, 0, 0.8f}, {0.12f, 0.12f, 0.15f})};
+  GlobalStepOptions global;
+  auto result = GlobalOver(sequences, global);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->objects.size(), 1u);
+  EXPECT_EQ(result->objects[0].sequence_ids, (std::vector<uint64_t>{1, 2}));
+  EXPECT_EQ(result->counters.edge["blocking"].passes, 1u);
+  global.blocking_near_distance = -1.0;  // size and colour alone never compare them
+  auto unblocked = GlobalOver(sequences, global);
+  ASSERT_TRUE(unblocked.ok());
+  EXPECT_EQ(unblocked->objects.size(), 2u);
+}
+
+TEST(GlobalStep, PartialCsgOptionsKeepTheStepDefaults) {
+  const GlobalStepOptions parsed =
+      nlohmann::json{{"csg", {{"p_min", 0.4}}}, {"clustering", {{"seed", 3}}}}.get<GlobalStepOptions>();
+  EXPECT_EQ(parsed.csg.p_min, 0.4);
+  EXPECT_EQ(parsed.csg.cascade_rule, CsgOptions::CascadeRule::kEachFactor);
+  EXPECT_EQ(parsed.clustering.method, "components");
+  EXPECT_EQ(parsed.clustering.seed, 3u);
+  GlobalStepOptions bad;
+  bad.blocking_near_distance = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(std::string(bad.Validate().message()), "global.blocking_near_distance must be finite");
 }
 
 }  // namespace
