@@ -13,3 +13,7 @@ target_link_libraries(candidates_bench PRIVATE lrod_discovery pcl_io pcl_common 
                       benchmark::benchmark)
 target_compile_definitions(candidates_bench PRIVATE LROD_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 lrod_warnings(candidates_bench)
+
+# Candidates of a labelled dataset against its ground truth, one TSV row each (diagnostics of
+# the candidate filters; see the file's header).
+lrod_executable(candidate_diag SOURCES candidate_diag.cc DEPS lrod_dataset lrod_discovery opencv_imgcodecs)

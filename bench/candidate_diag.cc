@@ -1,0 +1,129 @@
+// Candidate diagnostics against ground truth: for the frames of a labelled dataset (all, or the
+// indices listed in a file, e.g. a run's kept frames from catalog.json), generates the default
+// candidates, computes their local descriptors and prints one TSV row per candidate: frame, id,
+// pixels, objectness, extent (cm), PCA shape features, world centroid, the dominant
+// ground-truth label, its share of the pixels, and whether that object is in the ground truth.
+//
+//   jq '.frames[].index' /tmp/run/catalog.json > /tmp/kept.txt
+//   build/dev/bench/candidate_diag 'sim:kitchen?minutes=2&seed=1' /tmp/kept.txt > /tmp/cands.tsv
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <set>
+#include <string>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "dataset/open_dataset.h"
+#include "discovery/candidate_generator.h"
+#include "discovery/features.h"
+
+int main(int argc, char** argv) {
+  using namespace lrod;
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: %s DATASET [FRAME_INDEX_FILE [GENERATOR_OPTIONS_JSON]]\n", argv[0]);
+    return 2;
+  }
+  std::set<uint64_t> wanted;
+  if (argc >= 3) {
+    std::ifstream in(argv[2]);
+    uint64_t i;
+    while (in >> i) wanted.insert(i);
+  }
+  auto dataset = OpenDataset(argv[1]);
+  if (!dataset.ok()) {
+    std::fprintf(stderr, "error: %s\n", std::string(dataset.status().message()).c_str());
+    return 1;
+  }
+  std::map<uint32_t, bool> in_gt;
+  if (auto objects = (*dataset)->GroundTruthObjects(); objects.ok()) {
+    for (const auto& o : *objects) in_gt[o.id] = o.in_gt;
+  }
+  // Optional third argument: the generator's options as JSON, e.g. '{"planes":{"world_up":[0,0,1]}}'.
+  const nlohmann::json generator_options =
+      argc >= 4 ? nlohmann::json::parse(argv[3], nullptr, false) : nlohmann::json(nullptr);
+  auto generator = discovery::CandidateGeneratorRegistry::Builtin().Create("planes", generator_options);
+  if (!generator.ok()) {
+    std::fprintf(stderr, "error: %s\n", std::string(generator.status().message()).c_str());
+    return 1;
+  }
+  if (!wanted.empty()) {
+    (*dataset)->set_image_filter([&](const Frame& f) { return wanted.contains(f.index); });
+  }
+  std::printf("frame\tid\tpixels\tobjectness\tex0\tex1\tex2\tlin\tplan\tscat\tcx\tcy\tcz\tlabel\tshare\tin_gt\n");
+  for (;;) {
+    auto next = (*dataset)->Next();
+    if (!next.ok()) {
+      std::fprintf(stderr, "error: %s\n", std::string(next.status().message()).c_str());
+      return 1;
+    }
+    if (!next->has_value()) break;
+    Frame& frame = **next;
+    if (!wanted.empty() && !wanted.contains(frame.index)) continue;
+    if (getenv("DIAG_VISIBLE") != nullptr) {  // per-frame visible pixels of each label, to stderr
+      std::map<uint32_t, size_t> visible;
+      for (int r = 0; r < frame.labels.rows; ++r) {
+        for (int col = 0; col < frame.labels.cols; ++col) {
+          const uint16_t l = frame.labels.at<uint16_t>(r, col);
+          if (l != 0 && frame.depth.at<float>(r, col) > 0.0f) ++visible[l];
+        }
+      }
+      for (const auto& [l, n] : visible) {
+        std::fprintf(stderr, "VIS\t%llu\t%u\t%zu\n", static_cast<unsigned long long>(frame.index), l, n);
+      }
+    }
+    discovery::FrameContext context;
+    context.frame_id = frame.index;
+    auto candidates = (*generator)->Generate(frame, (*dataset)->intrinsics(), context);
+    if (!candidates.ok()) return 1;
+    if (const char* dump = getenv("DIAG_DUMP"); dump != nullptr && std::to_string(frame.index) == dump) {
+      // The colour image with each candidate tinted, and the depth, for a look.
+      cv::Mat out = frame.color.clone();
+      for (size_t k = 0; k < candidates->size(); ++k) {
+        const cv::Vec3b tint(60 * (k % 4) + 40, 255 - 50 * (k % 5), 90 * (k % 3));
+        for (uint32_t p : (*candidates)[k].pixels) {
+          cv::Vec3b& px = out.at<cv::Vec3b>(static_cast<int>(p / out.cols), static_cast<int>(p % out.cols));
+          px = px / 2 + tint / 2;
+        }
+      }
+      cv::imwrite("/tmp/diag_candidates.png", out);
+      if (!candidates->empty()) {
+        for (const auto& pl : candidates->front().support_planes) {
+          std::fprintf(stderr, "PLANE n=(%.3f %.3f %.3f) d=%.3f vertical=%d inliers=%u\n", pl.normal.x(),
+                       pl.normal.y(), pl.normal.z(), pl.d, pl.vertical ? 1 : 0, pl.inliers);
+        }
+      }
+      cv::Mat depth8;
+      frame.depth.convertTo(depth8, CV_8U, 60.0);
+      cv::imwrite("/tmp/diag_depth.png", depth8);
+    }
+    for (auto& c : *candidates) {
+      discovery::ComputeFeatures(c, discovery::FeatureOptions::Local());
+      std::map<uint32_t, size_t> count;
+      for (uint32_t p : c.pixels) {
+        ++count[frame.labels.at<uint16_t>(static_cast<int>(p / frame.labels.cols),
+                                          static_cast<int>(p % frame.labels.cols))];
+      }
+      uint32_t top = 0;
+      size_t top_n = 0;
+      for (const auto& [l, n] : count) {
+        if (n > top_n) {
+          top = l;
+          top_n = n;
+        }
+      }
+      const auto& f = c.features;
+      std::printf("%llu\t%llu\t%zu\t%.3f\t%.1f\t%.1f\t%.1f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%u\t%.3f\t%d\n",
+                  static_cast<unsigned long long>(frame.index),
+                  static_cast<unsigned long long>(c.id), c.pixels.size(), c.objectness,
+                  100 * f.extent[0], 100 * f.extent[1], 100 * f.extent[2], f.shape.linearity,
+                  f.shape.planarity, f.shape.scatterness, f.centroid_world.x(),
+                  f.centroid_world.y(), f.centroid_world.z(), top,
+                  static_cast<double>(top_n) / static_cast<double>(c.pixels.size()),
+                  top != 0 && in_gt.contains(top) && in_gt[top] ? 1 : 0);
+    }
+  }
+  return 0;
+}
