@@ -50,13 +50,13 @@ for preset in $PRESETS; do
       "$LROD" run "$uri" --data-dir "$dir" --constraints "$expr" --json > "$dir.run.json"
       "$LROD" eval --gt "$uri" --data-dir "$dir" --json > "$dir.eval.json"
       jq -r -n --slurpfile run "$dir.run.json" --slurpfile ev "$dir.eval.json" \
-        --arg stream "$preset ${minutes} min, seed $seed" --arg label "$label" '
+        --arg stream "$preset ${minutes} min, seed $seed" --arg name "$label" '
         ($run[0]) as $r | ($ev[0]) as $e |
-        def evals($name): ([$r.counters.local.edge[$name].evaluations // 0,
-                            $r.counters.global.edge[$name].evaluations // 0] | add);
+        def evals($c): ([$r.counters.local.edge[$c].evaluations // 0,
+                            $r.counters.global.edge[$c].evaluations // 0] | add);
         def f3: . * 1000 | round / 1000 | tostring;
         ([$e.pr_curve[] | select(.precision >= 0.9) | .recall] | max // 0) as $r90 |
-        "| \($stream) | \($label) | \($e.avg_f1 | f3) | \($r90 | f3) | \($e.precision | f3) | " +
+        "| \($stream) | \($name) | \($e.avg_f1 | f3) | \($r90 | f3) | \($e.precision | f3) | " +
         "\($e.recall | f3) | \($r.seconds.total * 10 | round / 10) | \(evals("app")) | \(evals("shape3d")) |"'
     done < <(expressions)
   done
