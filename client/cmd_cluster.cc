@@ -14,6 +14,8 @@
 #include "absl/time/clock.h"
 #include "absl/time/time.h"
 #include "client/cli.h"
+#include "discovery/global_step.h"
+#include "discovery/local_step.h"
 #include "client/cmd_common.h"
 #include "client/coordinator_client.h"
 #include "client/ingest_client.h"
@@ -363,9 +365,10 @@ void AddClusterCommands(CLI::App& app) {
       ->required()
       ->delimiter(',');
   sub->add_option("--constraints", submit->constraints,
-                  "Local constraint expression (default: the paper's; see lrod constraints list)");
+                  std::string("Local constraint expression (default: ") + discovery::kDefaultLocalExpression +
+                      "; see lrod constraints list)");
   sub->add_option("--global-constraints", submit->global_constraints,
-                  "Global constraint expression (default: the paper's)");
+                  std::string("Global constraint expression (default: ") + discovery::kDefaultGlobalExpression + ")");
   sub->add_option("--config", submit->config_file,
                   "JSON pipeline configuration file (as for lrod run), checked here and sent");
   sub->add_option("--max-attempts", submit->max_attempts,

@@ -24,6 +24,8 @@
 #include "coordinator/records.h"
 #include "coordinator/service.h"
 #include "coordinator/store_layout.h"
+#include "discovery/global_step.h"
+#include "discovery/local_step.h"
 #include "discovery/registry.h"
 #include "pipeline/pipeline.h"
 #include "proto/convert.h"
@@ -260,10 +262,10 @@ void AddRunCommand(CLI::App& app) {
   run->add_option("--data-dir", args->data_dir, "The store (created when missing; default ./lrod-data)");
   run->add_option("--export", args->export_dir, "Also write the catalog and PLYs here");
   run->add_option("--constraints", args->constraints,
-                  "Local constraint expression (default: motion & seq & support & static & size & "
-                  "shape & app & shape3d; `visual` = the paper's visual-only baseline)");
+                  std::string("Local constraint expression (default: ") + discovery::kDefaultLocalExpression +
+                      "; `visual` = the paper's visual-only baseline)");
   run->add_option("--global-constraints", args->global_constraints,
-                  "Global constraint expression (default: size & shape & app & shape3d)");
+                  std::string("Global constraint expression (default: ") + discovery::kDefaultGlobalExpression + ")");
   run->add_option("--config", args->config_file,
                   "JSON configuration file; any subset of what --print-config shows");
   run->add_option("--threads", args->threads, "Worker threads (default: one per core)");

@@ -203,11 +203,18 @@ TEST_F(ClusterTest, KilledCoordinatorRestartsAndFinishesTheJob) {
   auto a = StartWorker(coordinator.address(), dir / "a.log");
   auto b = StartWorker(coordinator.address(), dir / "b.log");
   const uint64_t job = Submit(coordinator.address(), "kitchen");
-  ASSERT_TRUE(a->WaitForLog("committed", 120s).has_value() || b->WaitForLog("committed", 1s).has_value())
-      << a->Log() << b->Log();
+  // Kill the coordinator as soon as either worker has committed a task.
+  bool committed = false;
+  for (int i = 0; i < 2400 && !committed; ++i) {
+    committed = a->Log().find("committed") != std::string::npos || b->Log().find("committed") != std::string::npos;
+    if (!committed) std::this_thread::sleep_for(50ms);
+  }
+  ASSERT_TRUE(committed) << a->Log() << b->Log();
   coordinator.process().Kill(SIGKILL);
-  // Killed in the middle: a task was done, the job was not.
+  // Killed in the middle: a task was done, the job was not. Live workers' heartbeats kept
+  // every lease (the first heartbeat once came after a default 20 s period, past a 5 s lease).
   ASSERT_EQ(coordinator.process().Log().find("SUCCEEDED"), std::string::npos) << coordinator.process().Log();
+  EXPECT_EQ(coordinator.process().Log().find("lease expired"), std::string::npos) << coordinator.process().Log();
   coordinator.Start();  // same port, same data directory
   const auto status = Watch(coordinator.address(), job);
   EXPECT_EQ(status["state"], "SUCCEEDED") << status.dump();

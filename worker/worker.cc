@@ -235,8 +235,9 @@ void Worker::RunTask(const Identity& identity, const v1::TaskAssignment& task) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     held_[task.task_id()] = held;
+    lease_added_ = true;
   }
-  wake_.notify_all();  // the heartbeat thread learns the lease period early
+  wake_.notify_all();
   spdlog::info("task {} (job {}, stream '{}', {} sequence(s) from {}, {} frames): started", task.task_id(),
                task.job_id(), task.stream(), task.sequence_ids_size(),
                task.sequence_ids_size() > 0 ? task.sequence_ids(0) : 0, task.frames());
@@ -403,8 +404,15 @@ void Worker::HeartbeatLoop() {
     {
       std::unique_lock<std::mutex> lock(mu_);
       period = options_.heartbeat_ms > 0 ? options_.heartbeat_ms : std::max<int64_t>(100, lease_ms_ / 3);
-      wake_.wait_for(lock, std::chrono::milliseconds(period), [&] { return stopping_ && held_.empty(); });
+      // Woken early by a new lease: the first heartbeat then uses the period of the lease the
+      // coordinator granted, not the default one this thread started with.
+      wake_.wait_for(lock, std::chrono::milliseconds(period),
+                     [&] { return (stopping_ && held_.empty()) || lease_added_; });
       if (stopping_ && held_.empty()) return;
+      if (lease_added_) {
+        lease_added_ = false;
+        continue;
+      }
       if (held_.empty() || identity_.generation == 0) continue;
       me = identity_;
       for (auto& [task_id, held] : held_) {

@@ -91,6 +91,7 @@ class Worker {
   std::map<uint64_t, std::shared_ptr<Held>> held_;
   bool stopping_ = false;
   bool finish_current_ = true;
+  bool lease_added_ = false;  // wakes the heartbeat thread: a new lease, a new lease period
   absl::Status fatal_;
   WorkerStats stats_;
   int64_t idle_since_ms_ = 0;
