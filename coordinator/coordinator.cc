@@ -438,10 +438,11 @@ v1::JobStatus Coordinator::StatusLocked(const JobState& job) const {
   s.set_finished_ms(r.finished_ms());
   s.set_objects(r.objects());
   s.set_frames(r.frames());
-  s.set_sequences(r.tasks_total());
   s.set_global_seconds(r.global_seconds());
   for (uint64_t id : job.task_ids) {
     const v1::TaskRecord& t = tasks_.at(id);
+    // One task per sequence, or one over all of a stream's sequences for `visual`.
+    s.set_sequences(s.sequences() + t.sequence_ids_size());
     switch (t.state()) {
       case v1::TASK_STATE_QUEUED: s.set_tasks_queued(s.tasks_queued() + 1); break;
       case v1::TASK_STATE_LEASED: s.set_tasks_leased(s.tasks_leased() + 1); break;

@@ -82,8 +82,8 @@ class Worker {
   std::condition_variable wake_;
   Identity identity_;
   int64_t lease_ms_ = 20000;
-  // Leases in hand, by task id, with the context of their ReadSequence so a lost lease can
-  // cancel the read.
+  // Leases in hand, by task id; `lost` (set by the heartbeat thread or Stop) makes the task's
+  // thread stop reading and drop its result.
   struct Held {
     uint64_t epoch = 0;
     std::atomic<bool> lost{false};
