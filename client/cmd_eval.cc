@@ -101,7 +101,18 @@ void AddEvalCommand(CLI::App& app) {
       ->capture_default_str();
   eval->add_option("--coverage-tolerance", flags->options.coverage_tolerance_voxels,
                    "Voxels of slack when matching a model's surface to the visible surface "
-                   "(absorbs depth noise; 0 = exact)")
+                   "near the camera (absorbs depth noise; 0 = exact)")
+      ->capture_default_str();
+  eval->add_option("--depth-noise-base", flags->options.depth_noise_base,
+                   "Sensor depth noise sigma(z) = BASE + PER_M2 * z^2 metres: a visible voxel seen "
+                   "only from depth z gets ceil(3 sigma / voxel) voxels of slack, up to "
+                   "--max-coverage-tolerance (0 and 0 = the fixed tolerance)")
+      ->capture_default_str();
+  eval->add_option("--depth-noise-per-m2", flags->options.depth_noise_per_m2,
+                   "See --depth-noise-base (Kinect v1 about 0.0015)")
+      ->capture_default_str();
+  eval->add_option("--max-coverage-tolerance", flags->options.max_coverage_tolerance_voxels,
+                   "Largest slack in voxels that depth noise may give a visible voxel")
       ->capture_default_str();
   eval->add_flag("--allow-missing-pose", flags->options.allow_missing_pose,
                  "Take frames without a ground-truth pose at the world origin (single views)");

@@ -29,28 +29,49 @@ uint64_t VoxelKey(const Eigen::Vector3d& p, double voxel) {
   return axis(p.x()) | (axis(p.y()) << 21) | (axis(p.z()) << 42);
 }
 
-// The visible voxels within `tolerance` voxels (Chebyshev) of a hit voxel. Hits are voxels of
-// the same pixels as the visible set, so with tolerance 0 this is |hits|.
-size_t CoveredCount(const VoxelSet& hits, const VoxelSet& visible, int tolerance) {
-  if (tolerance == 0) return hits.size();
+// The visible surface: each voxel with the smallest depth it was seen from.
+using VisibleSet = std::unordered_map<uint64_t, float>;
+
+// The tolerance of a visible voxel last seen no nearer than depth z (EvalOptions).
+int ToleranceAt(float z, const EvalOptions& o) {
+  const int base = o.coverage_tolerance_voxels;
+  const double sigma = o.depth_noise_base + o.depth_noise_per_m2 * static_cast<double>(z) * z;
+  if (!(sigma > 0.0)) return base;
+  const int wanted = static_cast<int>(std::ceil(3.0 * sigma / o.voxel_size - 1e-9));
+  return std::clamp(wanted, base, std::max(base, o.max_coverage_tolerance_voxels));
+}
+
+// The visible voxels with a hit voxel within their tolerance (Chebyshev). Hits are voxels of the
+// same pixels as the visible set, so with tolerance 0 everywhere this is |hits|.
+size_t CoveredCount(const VoxelSet& hits, const VisibleSet& visible, const EvalOptions& options) {
   constexpr uint64_t kMask = (uint64_t{1} << 21) - 1;
-  VoxelSet covered;
-  for (uint64_t key : hits) {
+  size_t covered = 0;
+  for (const auto& [key, depth] : visible) {
+    if (hits.contains(key)) {
+      ++covered;
+      continue;
+    }
+    const int t = ToleranceAt(depth, options);
     const int64_t x = static_cast<int64_t>(key & kMask);
     const int64_t y = static_cast<int64_t>((key >> 21) & kMask);
     const int64_t z = static_cast<int64_t>((key >> 42) & kMask);
-    for (int64_t dz = -tolerance; dz <= tolerance; ++dz) {
-      for (int64_t dy = -tolerance; dy <= tolerance; ++dy) {
-        for (int64_t dx = -tolerance; dx <= tolerance; ++dx) {
+    bool found = false;
+    for (int64_t dz = -t; dz <= t && !found; ++dz) {
+      for (int64_t dy = -t; dy <= t && !found; ++dy) {
+        for (int64_t dx = -t; dx <= t; ++dx) {
           const uint64_t n = (static_cast<uint64_t>(x + dx) & kMask) |
                              ((static_cast<uint64_t>(y + dy) & kMask) << 21) |
                              ((static_cast<uint64_t>(z + dz) & kMask) << 42);
-          if (visible.contains(n)) covered.insert(n);
+          if (hits.contains(n)) {
+            found = true;
+            break;
+          }
         }
       }
     }
+    if (found) ++covered;
   }
-  return covered.size();
+  return covered;
 }
 
 // What the pass over the dataset learns about one ground-truth object.
@@ -60,7 +81,7 @@ struct ObjectAccumulator {
   bool listed = false;
   size_t max_frame_pixels = 0;
   double best_candidate_cover = 0;
-  VoxelSet visible;  // surface voxels over the kept frames
+  VisibleSet visible;  // surface voxels over the kept frames
 };
 
 absl::Status CheckFrame(const Frame& frame, const CameraIntrinsics& k, bool allow_missing_pose) {
@@ -118,6 +139,19 @@ absl::Status EvalOptions::Validate() const {
     return absl::InvalidArgumentError(absl::StrCat(
         "eval.coverage_tolerance_voxels must be in [0, 5], got ", coverage_tolerance_voxels));
   }
+  if (!(depth_noise_base >= 0.0 && depth_noise_base <= 0.1)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("eval.depth_noise_base must be in [0, 0.1] metres, got ", depth_noise_base));
+  }
+  if (!(depth_noise_per_m2 >= 0.0 && depth_noise_per_m2 <= 0.1)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "eval.depth_noise_per_m2 must be in [0, 0.1] per metre, got ", depth_noise_per_m2));
+  }
+  if (max_coverage_tolerance_voxels < coverage_tolerance_voxels || max_coverage_tolerance_voxels > 5) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "eval.max_coverage_tolerance_voxels must be in [coverage_tolerance_voxels (",
+        coverage_tolerance_voxels, "), 5], got ", max_coverage_tolerance_voxels));
+  }
   if (min_visible_pixels < 1) {
     return absl::InvalidArgumentError(
         absl::StrCat("eval.min_visible_pixels must be >= 1, got ", min_visible_pixels));
@@ -136,6 +170,9 @@ void to_json(nlohmann::json& j, const EvalOptions& o) {
                      {"coverage", o.coverage},
                      {"voxel_size", o.voxel_size},
                      {"coverage_tolerance_voxels", o.coverage_tolerance_voxels},
+                     {"depth_noise_base", o.depth_noise_base},
+                     {"depth_noise_per_m2", o.depth_noise_per_m2},
+                     {"max_coverage_tolerance_voxels", o.max_coverage_tolerance_voxels},
                      {"min_visible_pixels", o.min_visible_pixels},
                      {"candidate_cover_share", o.candidate_cover_share},
                      {"precision_level", o.precision_level},
@@ -150,6 +187,10 @@ void from_json(const nlohmann::json& j, EvalOptions& o) {
   o.coverage = j.value("coverage", o.coverage);
   o.voxel_size = j.value("voxel_size", o.voxel_size);
   o.coverage_tolerance_voxels = j.value("coverage_tolerance_voxels", o.coverage_tolerance_voxels);
+  o.depth_noise_base = j.value("depth_noise_base", o.depth_noise_base);
+  o.depth_noise_per_m2 = j.value("depth_noise_per_m2", o.depth_noise_per_m2);
+  o.max_coverage_tolerance_voxels =
+      j.value("max_coverage_tolerance_voxels", o.max_coverage_tolerance_voxels);
   o.min_visible_pixels = j.value("min_visible_pixels", o.min_visible_pixels);
   o.candidate_cover_share = j.value("candidate_cover_share", o.candidate_cover_share);
   o.precision_level = j.value("precision_level", o.precision_level);
@@ -306,7 +347,8 @@ absl::StatusOr<EvalReport> Evaluate(Dataset& gt, const RunResults& results,
           const Eigen::Vector3d camera((u - k.cx) * z / k.fx, (v - k.cy) * z / k.fy, z);
           const uint64_t key = VoxelKey(pose * camera, options.voxel_size);
           voxel_of_pixel[static_cast<size_t>(v) * width + u] = key;
-          object_for(label).visible.insert(key);
+          auto [seen, inserted] = object_for(label).visible.try_emplace(key, z);
+          if (!inserted) seen->second = std::min(seen->second, z);
         }
       }
       for (size_t label = 1; label < with_depth.size(); ++label) {
@@ -400,10 +442,10 @@ absl::StatusOr<EvalReport> Evaluate(Dataset& gt, const RunResults& results,
       }
     }
     for (const auto& [object, voxels] : model_voxels[m]) {
-      const VoxelSet& visible = objects.at(object).visible;
+      const VisibleSet& visible = objects.at(object).visible;
       if (visible.empty()) continue;
       const double cover =
-          static_cast<double>(CoveredCount(voxels, visible, options.coverage_tolerance_voxels)) /
+          static_cast<double>(CoveredCount(voxels, visible, options)) /
           static_cast<double>(visible.size());
       best_coverage[object] = std::max(best_coverage[object], cover);
       if (e.object == object) e.coverage = cover;

@@ -38,6 +38,18 @@ struct EvalOptions {
   // shell a few voxels thick, and the union over all kept frames fills more of that shell than
   // the few frames of one model do; 1 absorbs that, 0 compares voxels exactly. Default 1.
   int coverage_tolerance_voxels = 1;
+  // Depth noise widens that slack where the object was only seen from afar: a visible voxel
+  // whose nearest observation was at depth z counts as covered within
+  // clamp(ceil(3 sigma(z) / voxel_size), coverage_tolerance_voxels, max_coverage_tolerance_voxels)
+  // voxels, sigma(z) = depth_noise_base + depth_noise_per_m2 * z^2 metres (the sensor's axial
+  // noise; defaults 0.001 m and 0.0015 m^-1, about a Kinect v1's: 2.5 mm at 1 m, 1.45 cm at
+  // 3 m). Without it, the few hundred pixels of an object across the room scatter over a shell
+  // up to ten voxels thick that no model of its near views can cover, however complete. Both 0
+  // give the fixed tolerance. max_coverage_tolerance_voxels default 5, in
+  // [coverage_tolerance_voxels, 5].
+  double depth_noise_base = 0.001;
+  double depth_noise_per_m2 = 0.0015;
+  int max_coverage_tolerance_voxels = 5;
   // A listed object counts as a ground-truth object (the recall's denominator) only when some
   // frame of the dataset shows at least this many of its pixels with a depth reading (or when a
   // model of it is correct). Default 100.

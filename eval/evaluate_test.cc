@@ -279,6 +279,8 @@ TEST(Evaluate, SplitObjectCountsTwiceForPrecisionOnceForRecall) {
 EvalOptions Exact() {
   EvalOptions o;
   o.coverage_tolerance_voxels = 0;
+  o.depth_noise_base = 0;
+  o.depth_noise_per_m2 = 0;
   return o;
 }
 
@@ -376,6 +378,43 @@ TEST(Evaluate, CoverageToleranceAbsorbsDepthNoise) {
   // Columns 40-59 of object 2 (40-79) plus the rim, column 60: 21 of 40 columns.
   EXPECT_GT(ModelById(tolerant, 2).coverage, 0.5);
   EXPECT_LT(ModelById(tolerant, 2).coverage, 0.6);
+}
+
+// Object 1 seen once from 1 m (frame 0) and six times from 3 m (frames 1-6, camera 2 m further
+// back), where depth noise puts the same wall 2.5 to 4.5 cm in front of or behind it: 6 x 112
+// voxels off the surface. The model of the near view gathered all of the object, yet with a
+// fixed one-voxel slack the far views' noise shell leaves it at 60%; with the slack of the
+// sensor's noise at 3 m (3 sigma = 4.35 cm: 5 voxels) it covers everything.
+TEST(Evaluate, FarViewsGetTheSlackOfTheirDepthNoise) {
+  std::vector<Frame> frames = {MakeFrame(0, {{kObject1, 1}})};
+  Eigen::Isometry3d back = Eigen::Isometry3d::Identity();
+  back.translation() = Eigen::Vector3d(0.0, 0.0, -2.0);
+  const std::vector<float> offsets = {-0.045f, -0.035f, -0.025f, 0.025f, 0.035f, 0.045f};
+  for (size_t i = 0; i < offsets.size(); ++i) {
+    // Object 1 spans x in [-0.595, -0.205], y in [-0.395, -0.155] on the wall at z = 1: from
+    // 3 m that is columns 40-53 and rows 27-34.
+    Frame f = MakeFrame(i + 1, {{{40, 27, 54, 35}, 1}}, back);
+    f.depth.setTo(cv::Scalar(3.0f + offsets[i]));
+    frames.push_back(std::move(f));
+  }
+  const RunResults r = ResultsBuilder(7).Model(1, {{0, Pixels({kObject1})}}).Build();
+  EvalOptions fixed;
+  fixed.depth_noise_base = 0;
+  fixed.depth_noise_per_m2 = 0;
+  FakeDataset fixed_gt(frames, SceneObjects());
+  const EvalReport without = MustEvaluate(fixed_gt, r, fixed);
+  EXPECT_EQ(ObjectById(without, 1).visible_voxels, 1000u + 6u * 112u);
+  EXPECT_NEAR(ModelById(without, 1).coverage, 1000.0 / 1672.0, 0.01);
+  EXPECT_EQ(ModelById(without, 1).category, ModelCategory::kInvalid);
+  FakeDataset noisy_gt(frames, SceneObjects());
+  const EvalReport with = MustEvaluate(noisy_gt, r);
+  EXPECT_DOUBLE_EQ(ModelById(with, 1).coverage, 1.0);
+  EXPECT_EQ(ModelById(with, 1).category, ModelCategory::kCorrect);
+  // The slack stops at max_coverage_tolerance_voxels: capped at one voxel, it is the fixed one.
+  EvalOptions capped;
+  capped.max_coverage_tolerance_voxels = 1;
+  FakeDataset capped_gt(frames, SceneObjects());
+  EXPECT_NEAR(ModelById(MustEvaluate(capped_gt, r, capped), 1).coverage, 1000.0 / 1672.0, 0.01);
 }
 
 TEST(Evaluate, OnlyKeptFramesDefineTheVisibleSurface) {
@@ -551,17 +590,28 @@ TEST(EvalOptions, ValidateNamesTheFieldAndJsonRoundTrips) {
   o = EvalOptions{};
   o.coverage_tolerance_voxels = -1;
   EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("eval.coverage_tolerance_voxels"));
+  o = EvalOptions{};
+  o.depth_noise_per_m2 = -0.1;
+  EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("eval.depth_noise_per_m2"));
+  o = EvalOptions{};
+  o.coverage_tolerance_voxels = 3;
+  o.max_coverage_tolerance_voxels = 2;
+  EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("eval.max_coverage_tolerance_voxels"));
 
   EvalOptions custom;
   custom.voxel_size = 0.005;
   custom.min_visible_pixels = 7;
   custom.allow_missing_pose = true;
   custom.coverage_tolerance_voxels = 2;
+  custom.depth_noise_per_m2 = 0.003;
+  custom.max_coverage_tolerance_voxels = 4;
   const EvalOptions back = nlohmann::json(custom).get<EvalOptions>();
   EXPECT_EQ(back.voxel_size, 0.005);
   EXPECT_EQ(back.min_visible_pixels, 7);
   EXPECT_TRUE(back.allow_missing_pose);
   EXPECT_EQ(back.coverage_tolerance_voxels, 2);
+  EXPECT_EQ(back.depth_noise_per_m2, 0.003);
+  EXPECT_EQ(back.max_coverage_tolerance_voxels, 4);
   const EvalOptions partial = nlohmann::json{{"coverage", 0.5}}.get<EvalOptions>();
   EXPECT_EQ(partial.coverage, 0.5);
   EXPECT_EQ(partial.candidate_pure_share, 0.8);
