@@ -17,3 +17,4 @@ lrod_warnings(candidates_bench)
 # Candidates of a labelled dataset against its ground truth, one TSV row each (diagnostics of
 # the candidate filters; see the file's header).
 lrod_executable(candidate_diag SOURCES candidate_diag.cc DEPS lrod_dataset lrod_discovery opencv_imgcodecs)
+lrod_executable(global_diag SOURCES global_diag.cc DEPS lrod_pipeline lrod_dataset lrod_discovery)

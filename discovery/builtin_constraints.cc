@@ -1,6 +1,7 @@
 // The built-in constraints: one registration line each (DESIGN.md §2).
 
 #include "discovery/constraints/app.h"
+#include "discovery/constraints/colocated.h"
 #include "discovery/constraints/planar.h"
 #include "discovery/constraints/sequencing.h"
 #include "discovery/constraints/shape.h"
@@ -20,6 +21,7 @@ void RegisterBuiltinConstraints(ConstraintRegistry& registry) {
   registry.Add<TablesConstraint>();
   registry.Add<PlanarConstraint>();
   registry.Add<StaticConstraint>();
+  registry.Add<ColocatedConstraint>();
   registry.Add<SizeConstraint>();
   registry.Add<ShapeConstraint>();
   registry.Add<AppConstraint>();

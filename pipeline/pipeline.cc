@@ -339,6 +339,7 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
                         discovery::RunGlobalStep(partial_models, global_theta, options.global));
   result.seconds.global = SecondsSince(global_start);
   result.objects = std::move(global.objects);
+  if (options.keep_partial_models) result.partial_model_list = std::move(partial_models);
   result.global_counters = std::move(global.counters);
   result.seconds.candidates = candidate_seconds.seconds();
   result.seconds.local = local_seconds.seconds();

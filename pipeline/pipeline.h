@@ -41,6 +41,9 @@ struct PipelineOptions {
   int threads = 0;
   // Kept frames waiting for candidates at most (bounds memory). Default 32.
   int max_frames_in_flight = 32;
+  // Return the partial models in PipelineResult::partial_model_list (diagnostics; not part of
+  // the config file). Default false.
+  bool keep_partial_models = false;
 
   absl::Status Validate() const;
 };
@@ -85,6 +88,7 @@ struct PipelineResult {
   std::vector<KeptFrame> kept_frames;
   std::vector<MemberCandidate> members;  // ordered by id
   std::vector<discovery::ObjectModel> objects;
+  std::vector<discovery::PartialModel> partial_model_list;  // with keep_partial_models, by id
   discovery::ConstraintCounters local_counters;
   discovery::ConstraintCounters global_counters;
   StageSeconds seconds;
