@@ -121,6 +121,26 @@ absl::StatusOr<std::string> EncodePng(const cv::Mat& image, int compression,
   return std::string(buffer.begin(), buffer.end());
 }
 
+// The pixels of a continuous or strided 8-bit 3-channel or 16-bit 1-channel image, rows top
+// to bottom; 16-bit values little-endian.
+std::string RawBytes(const cv::Mat& image) {
+  const size_t row_bytes = static_cast<size_t>(image.cols) * image.elemSize();
+  std::string out(row_bytes * static_cast<size_t>(image.rows), '\0');
+  for (int r = 0; r < image.rows; ++r) {
+    char* dst = out.data() + row_bytes * static_cast<size_t>(r);
+    if (image.elemSize1() == 2) {
+      const uint16_t* row = image.ptr<uint16_t>(r);
+      for (int c = 0; c < image.cols * image.channels(); ++c) {
+        dst[2 * c] = static_cast<char>(row[c] & 0xff);
+        dst[2 * c + 1] = static_cast<char>(row[c] >> 8);
+      }
+    } else {
+      std::memcpy(dst, image.ptr<uint8_t>(r), row_bytes);
+    }
+  }
+  return out;
+}
+
 // The image as stored (no conversion); empty when the bytes do not decode.
 cv::Mat DecodeImage(const std::string& bytes) {
   try {
@@ -307,6 +327,11 @@ absl::Status FrameEncodeOptions::Validate() const {
     return absl::InvalidArgumentError(
         absl::StrCat("FrameEncodeOptions.depth_scale must be > 0, got ", depth_scale));
   }
+  if (encoding != v1::IMAGE_ENCODING_RAW && encoding != v1::IMAGE_ENCODING_PNG) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "FrameEncodeOptions.encoding must be IMAGE_ENCODING_RAW or IMAGE_ENCODING_PNG, got ",
+        static_cast<int>(encoding)));
+  }
   if (png_compression < 0 || png_compression > 9) {
     return absl::InvalidArgumentError(
         absl::StrCat("FrameEncodeOptions.png_compression must be 0-9, got ", png_compression));
@@ -344,10 +369,17 @@ absl::StatusOr<v1::FrameData> EncodeFrame(const Frame& frame, const FrameEncodeO
         name, ": the colour image is ", frame.color.cols, "x", frame.color.rows,
         " but the depth image is ", frame.depth.cols, "x", frame.depth.rows));
   }
+  const cv::Mat raw_depth = MetresToRawDepth(frame.depth, options.depth_scale);
+  if (options.encoding == v1::IMAGE_ENCODING_RAW) {
+    data.set_encoding(v1::IMAGE_ENCODING_RAW);
+    data.set_color(RawBytes(frame.color));
+    data.set_depth(RawBytes(raw_depth));
+    return data;
+  }
+  data.set_encoding(v1::IMAGE_ENCODING_PNG);
   absl::StatusOr<std::string> color = EncodePng(frame.color, options.png_compression, "colour");
   if (!color.ok()) return WithContext(color.status(), name);
-  absl::StatusOr<std::string> depth = EncodePng(
-      MetresToRawDepth(frame.depth, options.depth_scale), options.png_compression, "depth");
+  absl::StatusOr<std::string> depth = EncodePng(raw_depth, options.png_compression, "depth");
   if (!depth.ok()) return WithContext(depth.status(), name);
   data.set_color(std::move(*color));
   data.set_depth(std::move(*depth));
@@ -385,6 +417,34 @@ absl::StatusOr<Frame> DecodeFrame(const v1::FrameData& data, const CameraIntrins
         name, ": the ", std::string(what), " image is ", image.cols, "x", image.rows,
         ", the camera's is ", intrinsics.width, "x", intrinsics.height));
   };
+
+  const bool raw = data.encoding() == v1::IMAGE_ENCODING_RAW;
+  if (!raw && data.encoding() != v1::IMAGE_ENCODING_PNG &&
+      data.encoding() != v1::IMAGE_ENCODING_UNSPECIFIED) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(name, ": FrameData.encoding ", static_cast<int>(data.encoding()),
+                     " is not one this version knows (PNG 1, raw 2)"));
+  }
+  if (raw) {
+    const size_t pixels = static_cast<size_t>(intrinsics.width) * static_cast<size_t>(intrinsics.height);
+    auto check_bytes = [&](const std::string& bytes, size_t per_pixel, std::string_view what) {
+      if (bytes.size() == pixels * per_pixel) return absl::OkStatus();
+      return absl::InvalidArgumentError(absl::StrCat(
+          name, ": FrameData.", std::string(what), " has ", bytes.size(), " bytes, but raw ",
+          intrinsics.width, "x", intrinsics.height, " needs ", pixels * per_pixel));
+    };
+    if (absl::Status s = check_bytes(data.color(), 3, "color"); !s.ok()) return s;
+    if (absl::Status s = check_bytes(data.depth(), 2, "depth"); !s.ok()) return s;
+    frame.color = cv::Mat(intrinsics.height, intrinsics.width, CV_8UC3);
+    std::memcpy(frame.color.data, data.color().data(), data.color().size());
+    cv::Mat raw_depth(intrinsics.height, intrinsics.width, CV_16UC1);
+    for (size_t i = 0; i < pixels; ++i) {  // little-endian whatever the host
+      const auto* b = reinterpret_cast<const uint8_t*>(data.depth().data()) + 2 * i;
+      reinterpret_cast<uint16_t*>(raw_depth.data)[i] = static_cast<uint16_t>(b[0] | (b[1] << 8));
+    }
+    frame.depth = dataset_internal::RawDepthToMetres(raw_depth, data.depth_scale());
+    return frame;
+  }
 
   cv::Mat color = DecodeImage(data.color());
   if (color.empty()) {

@@ -34,13 +34,19 @@ struct FrameEncodeOptions {
   // depths beyond 65535 / depth_scale become 0 (no reading). Default 5000 (TUM: 0.2 mm steps,
   // up to 13.1 m), which is lossless for depth that was read from a 5000-per-metre PNG.
   double depth_scale = 5000.0;
-  // PNG compression level 0-9 for both images: lower is faster, larger. Default 1.
+  // How the images travel and are stored. Default raw pixels (IMAGE_ENCODING_RAW): PNG cost
+  // about a third of `lrod run`'s CPU time on the simulated kitchen (zlib and libpng in a
+  // profile) and its level 1 gave 1.7 MB a frame against raw's 1.5 MB; the store compresses
+  // raw blocks with its own codec. IMAGE_ENCODING_PNG for links where bytes cost more than CPU.
+  v1::ImageEncoding encoding = v1::IMAGE_ENCODING_RAW;
+  // PNG compression level 0-9 for both images (PNG only): lower is faster, larger. Default 1.
   int png_compression = 1;
   absl::Status Validate() const;
 };
 
-// Compresses the frame: colour as an 8-bit PNG, depth as a 16-bit PNG. `with_images` false
-// sends only index, timestamp, pose and source. Labels and ground truth are not carried.
+// Encodes the frame: colour 8-bit 3-channel, depth in 16-bit units of 1 / depth_scale metres,
+// as raw pixels or PNGs (options.encoding). `with_images` false sends only index, timestamp,
+// pose and source. Labels and ground truth are not carried.
 absl::StatusOr<v1::FrameData> EncodeFrame(const Frame& frame, const FrameEncodeOptions& options,
                                           bool with_images = true);
 // Decodes what EncodeFrame wrote. INVALID_ARGUMENT naming frame.source (or the index) when an

@@ -294,7 +294,7 @@ TEST(FrameEncodeOptions, ValidateNamesTheField) {
 
 // A TUM folder of one frame whose raw depth covers every kind of value (no reading, the
 // extremes, random), read by the TUM reader, survives encode + decode bit for bit.
-void ExpectTumFrameSurvives(double depth_scale, uint64_t seed) {
+void ExpectTumFrameSurvives(double depth_scale, uint64_t seed, v1::ImageEncoding encoding) {
   constexpr int kW = 40, kH = 30;
   TempDir dir;
   cv::Mat raw(kH, kW, CV_16UC1);
@@ -329,6 +329,7 @@ void ExpectTumFrameSurvives(double depth_scale, uint64_t seed) {
 
   FrameEncodeOptions options;
   options.depth_scale = intrinsics.depth_scale;
+  options.encoding = encoding;
   absl::StatusOr<v1::FrameData> data = EncodeFrame(frame, options);
   ASSERT_TRUE(data.ok()) << data.status();
   v1::FrameData parsed;
@@ -350,19 +351,37 @@ void ExpectTumFrameSurvives(double depth_scale, uint64_t seed) {
   EXPECT_EQ(back->depth.at<float>(0, 3), 0.0f);
   EXPECT_EQ(back->depth.at<float>(0, 1), static_cast<float>(1.0 / depth_scale));
 
-  // And the stored PNG holds the file's raw values (65535 stored as 0, both "no reading").
-  cv::Mat stored = cv::imdecode(
-      cv::Mat(1, static_cast<int>(parsed.depth().size()), CV_8UC1,
-              const_cast<char*>(parsed.depth().data())),
-      cv::IMREAD_UNCHANGED);
+  // And the stored image holds the file's raw values (65535 stored as 0, both "no reading").
+  EXPECT_EQ(parsed.encoding(), encoding);
+  cv::Mat stored;
+  if (encoding == v1::IMAGE_ENCODING_PNG) {
+    stored = cv::imdecode(cv::Mat(1, static_cast<int>(parsed.depth().size()), CV_8UC1,
+                                  const_cast<char*>(parsed.depth().data())),
+                          cv::IMREAD_UNCHANGED);
+  } else {
+    ASSERT_EQ(parsed.depth().size(), size_t{kW} * kH * 2);
+    stored = cv::Mat(kH, kW, CV_16UC1);
+    for (int i = 0; i < kW * kH; ++i) {  // little-endian
+      const auto* b = reinterpret_cast<const uint8_t*>(parsed.depth().data()) + 2 * i;
+      stored.at<uint16_t>(i / kW, i % kW) = static_cast<uint16_t>(b[0] | (b[1] << 8));
+    }
+    ASSERT_EQ(parsed.color().size(), size_t{kW} * kH * 3);
+    EXPECT_EQ(std::memcmp(parsed.color().data(), frame.color.data, kW * kH * 3), 0);
+  }
   ASSERT_EQ(stored.type(), CV_16UC1);
   cv::Mat expected = raw.clone();
   expected.setTo(0, raw == 65535);
   EXPECT_EQ(cv::countNonZero(stored != expected), 0);
 }
 
-TEST(FrameConversion, TumFrameSurvivesAt5000PerMetre) { ExpectTumFrameSurvives(5000.0, 3); }
-TEST(FrameConversion, TumFrameSurvivesAt1000PerMetre) { ExpectTumFrameSurvives(1000.0, 4); }
+TEST(FrameConversion, TumFrameSurvivesAt5000PerMetre) {
+  ExpectTumFrameSurvives(5000.0, 3, v1::IMAGE_ENCODING_RAW);
+  ExpectTumFrameSurvives(5000.0, 3, v1::IMAGE_ENCODING_PNG);
+}
+TEST(FrameConversion, TumFrameSurvivesAt1000PerMetre) {
+  ExpectTumFrameSurvives(1000.0, 4, v1::IMAGE_ENCODING_RAW);
+  ExpectTumFrameSurvives(1000.0, 4, v1::IMAGE_ENCODING_PNG);
+}
 
 Frame SmallFrame(const std::vector<float>& depths) {
   Frame frame;
@@ -380,6 +399,26 @@ CameraIntrinsics CameraOf(const Frame& frame) {
   k.width = frame.depth.cols;
   k.height = frame.depth.rows;
   return k;
+}
+
+TEST(FrameConversion, RawIsTheDefaultAndFramesWithoutAnEncodingArePng) {
+  const Frame frame = SmallFrame({1.0f, 2.0f, 3.0f});
+  const v1::FrameData raw = *EncodeFrame(frame, FrameEncodeOptions{});
+  EXPECT_EQ(raw.encoding(), v1::IMAGE_ENCODING_RAW);
+  EXPECT_EQ(raw.color(), std::string("\x01\x02\x03\x01\x02\x03\x01\x02\x03", 9));
+  // 5000, 10000, 15000 units, low byte first.
+  EXPECT_EQ(raw.depth(), std::string("\x88\x13\x10\x27\x98\x3a", 6));
+  // A frame stored before the encoding was recorded: PNG bytes, encoding unset.
+  FrameEncodeOptions png;
+  png.encoding = v1::IMAGE_ENCODING_PNG;
+  v1::FrameData legacy = *EncodeFrame(frame, png);
+  legacy.clear_encoding();
+  absl::StatusOr<Frame> from_legacy = DecodeFrame(legacy, CameraOf(frame));
+  absl::StatusOr<Frame> from_raw = DecodeFrame(raw, CameraOf(frame));
+  ASSERT_TRUE(from_legacy.ok()) << from_legacy.status();
+  ASSERT_TRUE(from_raw.ok()) << from_raw.status();
+  EXPECT_EQ(cv::countNonZero(from_legacy->depth != from_raw->depth), 0);
+  EXPECT_EQ(cv::norm(from_legacy->color, from_raw->color, cv::NORM_INF), 0.0);
 }
 
 TEST(FrameConversion, DepthRoundsToRawUnitsAndDropsWhatDoesNotFit) {
@@ -429,9 +468,33 @@ TEST(FrameConversion, EncodeRefusesWrongImageTypes) {
   ExpectInvalid(EncodeFrame(frame, FrameEncodeOptions{}).status(), {"2x2", "2x1"});
 }
 
-TEST(FrameConversion, DecodeErrorsNameTheFrame) {
+TEST(FrameConversion, RawDecodeErrorsNameTheFrameAndTheSizes) {
   const Frame frame = SmallFrame({1.0f, 2.0f, 3.0f});
   const v1::FrameData good = *EncodeFrame(frame, FrameEncodeOptions{});
+  const std::string name = "rgb/3.25.png (frame 12)";
+  v1::FrameData data = good;
+  data.set_color("short");
+  ExpectInvalid(DecodeFrame(data, CameraOf(frame)).status(),
+                {name, "FrameData.color has 5 bytes", "raw 3x1 needs 9"});
+  data = good;
+  data.set_depth(std::string(7, '\0'));
+  ExpectInvalid(DecodeFrame(data, CameraOf(frame)).status(), {name, "FrameData.depth has 7 bytes"});
+  CameraIntrinsics other = CameraOf(frame);
+  other.width = 4;
+  ExpectInvalid(DecodeFrame(good, other).status(), {name, "raw 4x1 needs 12"});
+  data = good;
+  data.set_encoding(static_cast<v1::ImageEncoding>(7));
+  ExpectInvalid(DecodeFrame(data, CameraOf(frame)).status(), {name, "FrameData.encoding 7"});
+  FrameEncodeOptions bad;
+  bad.encoding = v1::IMAGE_ENCODING_UNSPECIFIED;
+  ExpectInvalid(bad.Validate(), {"FrameEncodeOptions.encoding"});
+}
+
+TEST(FrameConversion, DecodeErrorsNameTheFrame) {
+  const Frame frame = SmallFrame({1.0f, 2.0f, 3.0f});
+  FrameEncodeOptions png;
+  png.encoding = v1::IMAGE_ENCODING_PNG;
+  const v1::FrameData good = *EncodeFrame(frame, png);
   const CameraIntrinsics camera = CameraOf(frame);
   const std::string name = "rgb/3.25.png (frame 12)";
 
