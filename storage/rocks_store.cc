@@ -193,6 +193,7 @@ absl::StatusOr<std::unique_ptr<Store>> OpenRocksStore(const std::string& path,
   db_options.create_if_missing = may_create;
   db_options.create_missing_column_families = may_create;
   db_options.keep_log_file_num = 4;  // RocksDB's own LOG files
+  db_options.max_total_wal_size = options.max_wal_bytes;
 
   // RocksDB must open every family a database has; read-only may open a subset.
   std::vector<std::string> existing;

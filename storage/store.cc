@@ -48,6 +48,11 @@ absl::Status RocksStoreOptions::Validate() const {
   if (write_buffer_bytes == 0) {
     return absl::InvalidArgumentError("RocksStoreOptions.write_buffer_bytes must be > 0");
   }
+  if (max_wal_bytes < write_buffer_bytes) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "RocksStoreOptions.max_wal_bytes (", max_wal_bytes,
+        ") must be >= write_buffer_bytes (", write_buffer_bytes, ")"));
+  }
   return absl::OkStatus();
 }
 

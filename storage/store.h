@@ -105,6 +105,11 @@ struct RocksStoreOptions {
   uint64_t block_cache_bytes = 64ull << 20;
   // Write buffer (memtable) size per column family. Default 16 MiB. Must be > 0.
   uint64_t write_buffer_bytes = 16ull << 20;
+  // Write-ahead log kept at most, bytes: a log file is deleted only when every column family
+  // has flushed what it holds, so one rarely written family (jobs, tasks) kept every log of the
+  // frames since the start, half the store on disk. Past this total RocksDB flushes the
+  // families that pin the oldest log. Default 128 MiB. Must be >= write_buffer_bytes.
+  uint64_t max_wal_bytes = 128ull << 20;
 
   absl::Status Validate() const;
 };

@@ -299,10 +299,45 @@ TEST(RocksStoreOptions, ValidateNamesTheField) {
   options = {};
   options.write_buffer_bytes = 0;
   EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("write_buffer_bytes"));
+  options = {};
+  options.max_wal_bytes = options.write_buffer_bytes - 1;
+  EXPECT_THAT(std::string(options.Validate().message()), HasSubstr("RocksStoreOptions.max_wal_bytes"));
+  options.write_buffer_bytes = 0;
   TempDir dir;
   absl::StatusOr<std::unique_ptr<Store>> store = OpenRocksStore(dir.path() / "db", options);
   EXPECT_EQ(store.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_FALSE(fs::exists(dir.path() / "db"));
+}
+
+// A family written once (a job record) must not keep every write-ahead log of a busy one (the
+// frames) alive: before max_wal_bytes, 24 MiB of frames left 24 MiB of logs on disk.
+TEST(RocksStore, LogsStayBoundedWhileOneFamilyIsIdle) {
+  TempDir dir;
+  RocksStoreOptions options = SmallOptions();  // 1 MiB write buffers
+  options.max_wal_bytes = 2 << 20;
+  absl::StatusOr<std::unique_ptr<Store>> store = OpenRocksStore((dir.path() / "db").string(), options);
+  ASSERT_TRUE(store.ok()) << store.status();
+  WriteBatch job;
+  job.Put(Table::kJobs, "job 1", "queued");
+  ASSERT_TRUE((*store)->Write(job).ok());
+  std::string frame(256 << 10, '\0');
+  for (size_t i = 0; i < frame.size(); ++i) frame[i] = static_cast<char>((i * 2654435761u) >> 13);
+  uintmax_t largest_logs = 0;
+  for (int i = 0; i < 96; ++i) {  // 24 MiB
+    WriteBatch batch;
+    frame[0] = static_cast<char>(i);
+    batch.Put(Table::kFrames, absl::StrCat("frame ", 1000 + i), frame);
+    ASSERT_TRUE((*store)->Write(batch).ok());
+    uintmax_t logs = 0;
+    for (const auto& entry : fs::directory_iterator(dir.path() / "db")) {
+      if (entry.path().extension() == ".log") logs += entry.file_size();
+    }
+    largest_logs = std::max(largest_logs, logs);
+  }
+  EXPECT_LT(largest_logs, uintmax_t{8} << 20);
+  absl::StatusOr<std::optional<std::string>> value = (*store)->Get(Table::kJobs, "job 1");
+  ASSERT_TRUE(value.ok()) << value.status();
+  EXPECT_EQ(*value, "queued");
 }
 
 TEST(RocksStore, DataPersistsAcrossReopen) {
