@@ -294,12 +294,16 @@ absl::Status FpfhOptions::Validate() const {
                                                    ") must be larger than normal_radius (",
                                                    normal_radius, ")"));
   }
+  if (max_descriptors < 0) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("max_descriptors must be >= 0 (0 = all), got ", max_descriptors));
+  }
   return absl::OkStatus();
 }
 
 void to_json(nlohmann::json& j, const FpfhOptions& o) {
   j = {{"voxel_size", o.voxel_size}, {"normal_radius", o.normal_radius},
-       {"feature_radius", o.feature_radius}};
+       {"feature_radius", o.feature_radius}, {"max_descriptors", o.max_descriptors}};
 }
 
 void from_json(const nlohmann::json& j, FpfhOptions& o) {
@@ -307,6 +311,7 @@ void from_json(const nlohmann::json& j, FpfhOptions& o) {
   o.voxel_size = j.value("voxel_size", d.voxel_size);
   o.normal_radius = j.value("normal_radius", d.normal_radius);
   o.feature_radius = j.value("feature_radius", d.feature_radius);
+  o.max_descriptors = j.value("max_descriptors", d.max_descriptors);
 }
 
 FeatureOptions FeatureOptions::Global() {
@@ -585,6 +590,19 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
   }
   if (pairs.capacity() > kMaxKeptPairs) {
     scratch = FpfhScratch{};  // a large model: give the memory back
+  }
+  const size_t computed = result.descriptors.size();
+  const size_t keep = static_cast<size_t>(options.max_descriptors);
+  if (keep > 0 && computed > keep) {
+    for (size_t k = 0; k < keep; ++k) {  // k * computed / keep >= k: in place, front to back
+      const size_t i = k * computed / keep;
+      result.centres[k] = result.centres[i];
+      result.descriptors[k] = result.descriptors[i];
+    }
+    result.centres.resize(keep);
+    result.descriptors.resize(keep);
+    result.centres.shrink_to_fit();
+    result.descriptors.shrink_to_fit();
   }
   return result;
 }

@@ -36,6 +36,11 @@ struct FpfhOptions {
   float voxel_size = 0.01f;       // metres, > 0. Default 1 cm (the paper's local step).
   float normal_radius = 0.02f;    // metres, > 0. Default 2 x voxel_size.
   float feature_radius = 0.025f;  // metres, > normal_radius. Default 2.5 x voxel_size.
+  // Keep at most this many descriptors, evenly spread: entries k * n / max of the n computed,
+  // k = 0..max-1 (the subset Θ3D takes with the same max_descriptors, so its answers do not
+  // change). 0 = all. Default 0. The global step sets Θ3D's max_descriptors: a partial model's
+  // 3 mm set has thousands of descriptors (about 1.4 MB), of which Θ3D reads 128.
+  int max_descriptors = 0;
 
   // {v, 2v, 2.5v}.
   static FpfhOptions ForVoxelSize(float voxel_size);

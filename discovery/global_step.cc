@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/status_macros.h"
+#include "discovery/constraints/shape3d.h"
 #include "discovery/constraints/static.h"
 
 namespace lrod::discovery {
@@ -64,6 +65,12 @@ FeatureOptions GlobalStepOptions::Features() const {
   if (constraint_options.contains("shape3d") && constraint_options["shape3d"].contains("voxel_size")) {
     f.global_fpfh =
         FpfhOptions::ForVoxelSize(constraint_options["shape3d"]["voxel_size"].get<float>());
+  }
+  // Only the descriptors Θ3D reads are kept: the same subset, a fraction of the memory.
+  f.global_fpfh.max_descriptors = Shape3dConstraint::Options{}.max_descriptors;
+  if (constraint_options.contains("shape3d") &&
+      constraint_options["shape3d"].contains("max_descriptors")) {
+    f.global_fpfh.max_descriptors = constraint_options["shape3d"]["max_descriptors"].get<int>();
   }
   // Θstatic reads the occupancy grid at its voxel size; caching it keeps the slow path out.
   if (constraint_options.contains("static") && constraint_options["static"].contains("voxel_size")) {

@@ -51,6 +51,48 @@ TEST(Shape3dConstraint, HandComputedNearestDescriptors) {
   EXPECT_DOUBLE_EQ(shape3d.EdgeProbability(a, a), 1.0);
 }
 
+// The global step keeps only the descriptors Θ3D reads (FpfhOptions::max_descriptors = its
+// max_descriptors): the same subset, so the same answers with a fraction of the memory.
+TEST(Shape3dConstraint, CappedDescriptorSetsGiveTheSameAnswers) {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 0.001f);
+  std::vector<Eigen::Vector3f> sphere = SpherePoints({0.3f, 0.1f, 1.0f}, 0.06f, 6000);
+  std::vector<Eigen::Vector3f> plane =
+      GridPlane({0.0f, 0.0f, 1.0f}, {0.002f, 0, 0}, {0, 0.002f, 0}, 70, 70);
+  for (auto* cloud : {&sphere, &plane}) {
+    for (auto& p : *cloud) p += Eigen::Vector3f(noise(rng), noise(rng), noise(rng));
+  }
+  Shape3dConstraint::Options global;
+  global.voxel_size = 0.003f;
+  const Shape3dConstraint shape3d{global};
+  FpfhOptions all = FpfhOptions::ForVoxelSize(0.003f);
+  FpfhOptions capped = all;
+  capped.max_descriptors = global.max_descriptors;
+  Candidate full_a = CandidateFrom(sphere), full_b = CandidateFrom(plane);
+  Candidate small_a = full_a, small_b = full_b;
+  full_a.features.fpfh_3mm = ComputeFpfh(sphere, Eigen::Vector3f::Zero(), all);
+  full_b.features.fpfh_3mm = ComputeFpfh(plane, Eigen::Vector3f::Zero(), all);
+  small_a.features.fpfh_3mm = ComputeFpfh(sphere, Eigen::Vector3f::Zero(), capped);
+  small_b.features.fpfh_3mm = ComputeFpfh(plane, Eigen::Vector3f::Zero(), capped);
+  const size_t n = full_a.features.fpfh_3mm.descriptors.size();
+  ASSERT_GT(n, 4u * 128u);
+  ASSERT_EQ(small_a.features.fpfh_3mm.descriptors.size(), 128u);
+  ASSERT_EQ(small_a.features.fpfh_3mm.centres.size(), 128u);
+  for (size_t k = 0; k < 128; ++k) {
+    EXPECT_EQ(small_a.features.fpfh_3mm.descriptors[k], full_a.features.fpfh_3mm.descriptors[k * n / 128]);
+    EXPECT_EQ(small_a.features.fpfh_3mm.centres[k], full_a.features.fpfh_3mm.centres[k * n / 128]);
+  }
+  EXPECT_EQ(shape3d.EdgeProbability(small_a, small_b), shape3d.EdgeProbability(full_a, full_b));
+  EXPECT_EQ(shape3d.EdgeProbability(small_a, full_a), 1.0);
+  // A set already below the cap is left whole.
+  FpfhOptions huge = all;
+  huge.max_descriptors = 1 << 20;
+  EXPECT_EQ(ComputeFpfh(plane, Eigen::Vector3f::Zero(), huge).descriptors.size(),
+            full_b.features.fpfh_3mm.descriptors.size());
+  huge.max_descriptors = -1;
+  EXPECT_THAT(std::string(huge.Validate().message()), HasSubstr("max_descriptors"));
+}
+
 TEST(Shape3dConstraint, SpaceNeighboursPairByPosition) {
   Candidate a, b;
   HandCase(a, b, 0.01f);
