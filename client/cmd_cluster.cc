@@ -38,6 +38,7 @@ struct IngestArgs {
   std::string config_file;
   std::string poses;
   int encode_threads = 2;
+  std::string frame_encoding = "raw";
   bool send_all_images = false;
   bool json = false;
 };
@@ -53,6 +54,12 @@ absl::Status Ingest(const IngestArgs& args) {
   options.motion = config.options.motion;
   options.encode_threads = args.encode_threads;
   options.prefilter = !args.send_all_images;
+  if (args.frame_encoding == "png") {
+    options.encode.encoding = v1::IMAGE_ENCODING_PNG;
+  } else if (args.frame_encoding != "raw") {
+    return absl::InvalidArgumentError(
+        absl::StrCat("--frame-encoding must be raw or png, got '", args.frame_encoding, "'"));
+  }
   if (auto s = options.Validate(); !s.ok()) {
     if (!client::IsValidStreamName(args.stream)) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -346,7 +353,11 @@ void AddClusterCommands(CLI::App& app) {
                  "JSON configuration file (as for lrod run); its \"dataset\" and \"motion\" "
                  "sections apply");
   in->add_option("--encode-threads", ingest->encode_threads,
-                 "Threads compressing images (default 2)");
+                 "Threads encoding images (default 2)");
+  in->add_option("--frame-encoding", ingest->frame_encoding,
+                 "How images travel and are stored: raw (default: pixels as they are, cheapest "
+                 "on CPU) or png (about a third fewer bytes on noisy frames, several times the "
+                 "CPU); a coordinator reads both");
   in->add_flag("--send-all-images", ingest->send_all_images,
                "Send every frame's images, also those the motion filter will drop");
   in->add_flag("--json", ingest->json,

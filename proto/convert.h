@@ -36,8 +36,8 @@ struct FrameEncodeOptions {
   double depth_scale = 5000.0;
   // How the images travel and are stored. Default raw pixels (IMAGE_ENCODING_RAW): PNG cost
   // about a third of `lrod run`'s CPU time on the simulated kitchen (zlib and libpng in a
-  // profile) and its level 1 gave 1.7 MB a frame against raw's 1.5 MB; the store compresses
-  // raw blocks with its own codec. IMAGE_ENCODING_PNG for links where bytes cost more than CPU.
+  // profile) for about a third fewer bytes (1.2 against 1.8 MB a stored frame).
+  // IMAGE_ENCODING_PNG for links or disks where bytes cost more than CPU.
   v1::ImageEncoding encoding = v1::IMAGE_ENCODING_RAW;
   // PNG compression level 0-9 for both images (PNG only): lower is faster, larger. Default 1.
   int png_compression = 1;

@@ -216,6 +216,10 @@ TEST(CliClusterUsage, IngestChecksItsArgumentsBeforeConnecting) {
                       " --stream 'bad name' sim:kitchen?minutes=0.01");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--stream must be 1 to 64 characters"), std::string::npos) << r.err;
+  r = RunCommand(LrodBinary() + " ingest --coordinator " + kNowhere +
+                 " --stream s --frame-encoding jpeg sim:kitchen?minutes=0.01");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--frame-encoding must be raw or png, got 'jpeg'"), std::string::npos) << r.err;
   r = RunCommand(LrodBinary() + " ingest --coordinator " + kNowhere + " --stream s /nonexistent/data");
   EXPECT_EQ(r.exit_code, 3) << r.err;
   r = RunCommand(LrodBinary() + " submit --coordinator " + kNowhere +
@@ -348,6 +352,15 @@ TEST_F(CliCluster, IngestSendsTheStreamAndPrintsTheReply) {
   }
   EXPECT_TRUE(service_.ingested.back().has_frame());
   EXPECT_EQ(service_.ingested.back().frame().index(), service_.ingested.size() - 2);
+  // Images travel as raw pixels unless --frame-encoding png.
+  size_t with_images = 0;
+  for (const auto& message : service_.ingested) {
+    if (!message.has_frame() || message.frame().color().empty()) continue;
+    ++with_images;
+    EXPECT_EQ(message.frame().encoding(), v1::IMAGE_ENCODING_RAW);
+    EXPECT_EQ(message.frame().color().size(), 640u * 480u * 3u);
+  }
+  EXPECT_GT(with_images, 0u);
 }
 
 TEST_F(CliCluster, StatusWatchAndJobs) {
