@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The best average F1 that discovery could reach with the candidates it has: one correct model
-# per ground-truth object holding every pure candidate of it (precision 1 at every threshold),
-# averaged over the P-R curve's thresholds as `lrod eval` does (every distinct cluster size >= 2).
-# It bounds what Θlocal/Θglobal can do on a stream; the rest is up to the candidate generator
-# and to how many views of each object the stream holds.
+# The average F1 of an ideal discovery from the candidates the generator makes: one correct
+# model per ground-truth object holding every pure candidate of it (precision 1 at every
+# threshold), averaged over the P-R curve's thresholds as `lrod eval` does (every distinct
+# cluster size >= 2). Not a strict bound (a run's own thresholds fall elsewhere), but what the
+# metric gives perfect clustering of these candidates: how far below 1 the stream's uneven
+# numbers of views per object keep it.
 #
 #   bench/oracle_f1.sh DATASET_URI [lrod run arguments]
 #   bench/oracle_f1.sh 'sim:kitchen?minutes=2&seed=1'
