@@ -10,7 +10,8 @@
 #   bench/oracle_f1.sh 'sim:kitchen?minutes=2&seed=1'
 #
 # Runs `lrod run` into a temporary store (for its kept frames and `lrod eval`'s ground-truth
-# objects and score), then the candidate generator on those frames (bench/candidate_diag).
+# objects and score), then the candidate generator on those frames (bench/candidate_diag, with
+# the generator's default options: pass no arguments that change the candidates).
 # Needs build/dev and jq.
 set -euo pipefail
 LROD=${LROD:-build/dev/client/lrod}
