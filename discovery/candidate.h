@@ -64,8 +64,24 @@ struct CandidateFeatures {
   Eigen::Vector3f eigenvalues = Eigen::Vector3f::Zero();
   Eigen::Vector3f centroid_world = Eigen::Vector3f::Zero();
   uint32_t num_points = 0;          // points the geometry was computed from
-  bool geometry_computed = false;   // extent, shape, eigenvalues, centroid and num_points are valid
+  // World-frame axis-aligned bounds of the finite points (zero when there are none): the global
+  // step's blocking box.
+  Eigen::Vector3f bounds_lo = Eigen::Vector3f::Zero();
+  Eigen::Vector3f bounds_hi = Eigen::Vector3f::Zero();
+  // extent, shape, eigenvalues, centroid, num_points and bounds are valid.
+  bool geometry_computed = false;
   VoxelOccupancy occupancy;         // Θstatic, 2 cm by default
+  // Mean colour in OpenCV's 8-bit CIE-LAB (L 0..255, a and b offset by 128), of the mean RGB:
+  // the global step's colour blocking. Valid when mean_lab_computed.
+  Eigen::Vector3f mean_lab = Eigen::Vector3f::Zero();
+  bool mean_lab_computed = false;
+  // Θcolocated's box: per world axis, the `trimmed_box_fraction` and 1 - `trimmed_box_fraction`
+  // quantiles of the points. Valid when trimmed_box_fraction >= 0 (the trim it was computed
+  // with) and trimmed_box_valid (false: fewer than 3 points).
+  Eigen::Vector3f trimmed_lo = Eigen::Vector3f::Zero();
+  Eigen::Vector3f trimmed_hi = Eigen::Vector3f::Zero();
+  float trimmed_box_fraction = -1.0f;
+  bool trimmed_box_valid = false;
 };
 
 struct Candidate {

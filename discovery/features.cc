@@ -257,6 +257,10 @@ void Compute(Candidate& c, const FeatureOptions& o, bool only_missing) {
     if (want6) f.lab_histogram_6 = HistogramOfLab(lab, 6);
     if (want10) f.lab_histogram_10 = HistogramOfLab(lab, 10);
   }
+  if (o.mean_lab && !(only_missing && f.mean_lab_computed)) {
+    f.mean_lab = MeanLab(c.colors);
+    f.mean_lab_computed = true;
+  }
 
   const bool want_local_fpfh =
       o.fpfh_local && !(only_missing && f.fpfh_1cm.voxel_size != 0.0f &&
@@ -269,7 +273,12 @@ void Compute(Candidate& c, const FeatureOptions& o, bool only_missing) {
       o.occupancy_voxel_size > 0.0f &&
       !(only_missing && f.occupancy.voxel_size != 0.0f &&
         SameVoxelSize(f.occupancy.voxel_size, o.occupancy_voxel_size));
-  if (!(want_local_fpfh || want_global_fpfh || want_geometry || want_occupancy)) return;
+  const bool want_trimmed_box =
+      o.trimmed_box_fraction >= 0.0f &&
+      !(only_missing && f.trimmed_box_fraction == o.trimmed_box_fraction);
+  if (!(want_local_fpfh || want_global_fpfh || want_geometry || want_occupancy || want_trimmed_box)) {
+    return;
+  }
 
   std::vector<Eigen::Vector3f> scratch;
   const std::vector<Eigen::Vector3f>& world = WorldPoints(c, scratch);
@@ -277,6 +286,10 @@ void Compute(Candidate& c, const FeatureOptions& o, bool only_missing) {
   if (want_global_fpfh) f.fpfh_3mm = ComputeFpfh(world, Viewpoint(c), o.global_fpfh);
   if (want_geometry) ComputeGeometry(world, f);
   if (want_occupancy) f.occupancy = ComputeOccupancy(world, o.occupancy_voxel_size);
+  if (want_trimmed_box) {
+    f.trimmed_box_valid = TrimmedBounds(world, o.trimmed_box_fraction, &f.trimmed_lo, &f.trimmed_hi);
+    f.trimmed_box_fraction = o.trimmed_box_fraction;
+  }
 }
 
 }  // namespace
@@ -322,6 +335,7 @@ FeatureOptions FeatureOptions::Global() {
   o.fpfh_global = true;
   o.geometry = true;
   o.occupancy_voxel_size = 0.0f;
+  o.mean_lab = true;
   return o;
 }
 
@@ -329,6 +343,10 @@ absl::Status FeatureOptions::Validate() const {
   if (!(occupancy_voxel_size >= 0.0f) || !std::isfinite(occupancy_voxel_size)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "occupancy_voxel_size must be >= 0 metres (0 = skip), got ", occupancy_voxel_size));
+  }
+  if (!(trimmed_box_fraction < 0.25f) || std::isnan(trimmed_box_fraction)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "trimmed_box_fraction must be < 0.25 (negative = skip), got ", trimmed_box_fraction));
   }
   if (absl::Status s = local_fpfh.Validate(); !s.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("local_fpfh.", std::string(s.message())));
@@ -346,6 +364,8 @@ void to_json(nlohmann::json& j, const FeatureOptions& o) {
        {"fpfh_global", o.fpfh_global},
        {"geometry", o.geometry},
        {"occupancy_voxel_size", o.occupancy_voxel_size},
+       {"mean_lab", o.mean_lab},
+       {"trimmed_box_fraction", o.trimmed_box_fraction},
        {"local_fpfh", o.local_fpfh},
        {"global_fpfh", o.global_fpfh}};
 }
@@ -358,6 +378,8 @@ void from_json(const nlohmann::json& j, FeatureOptions& o) {
   o.fpfh_global = j.value("fpfh_global", d.fpfh_global);
   o.geometry = j.value("geometry", d.geometry);
   o.occupancy_voxel_size = j.value("occupancy_voxel_size", d.occupancy_voxel_size);
+  o.mean_lab = j.value("mean_lab", d.mean_lab);
+  o.trimmed_box_fraction = j.value("trimmed_box_fraction", d.trimmed_box_fraction);
   // A partial object overrides only the radii it names.
   o.local_fpfh = d.local_fpfh;
   o.global_fpfh = d.global_fpfh;
@@ -607,23 +629,67 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
   return result;
 }
 
+Eigen::Vector3f MeanLab(std::span<const std::array<uint8_t, 3>> colors) {
+  if (colors.empty()) return Eigen::Vector3f::Zero();
+  Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
+  for (const auto& c : colors) rgb += Eigen::Vector3d(c[0], c[1], c[2]);
+  rgb /= static_cast<double>(colors.size());
+  cv::Mat pixel(1, 1, CV_8UC3, cv::Scalar(rgb.x(), rgb.y(), rgb.z()));
+  cv::Mat lab;
+  cv::cvtColor(pixel, lab, cv::COLOR_RGB2Lab);
+  const cv::Vec3b v = lab.at<cv::Vec3b>(0, 0);
+  return Eigen::Vector3f(v[0], v[1], v[2]);
+}
+
+bool TrimmedBounds(std::span<const Eigen::Vector3f> points, float trim, Eigen::Vector3f* lo,
+                   Eigen::Vector3f* hi) {
+  std::vector<float> values;
+  values.reserve(points.size());
+  for (int k = 0; k < 3; ++k) {
+    values.clear();
+    for (const auto& p : points) {
+      if (Finite(p)) values.push_back(p[k]);
+    }
+    const size_t n = values.size();
+    if (n < 3) {
+      lo->setZero();
+      hi->setZero();
+      return false;
+    }
+    const size_t cut = static_cast<size_t>(std::floor(trim * static_cast<float>(n)));
+    std::nth_element(values.begin(), values.begin() + cut, values.end());
+    (*lo)[k] = values[cut];
+    std::nth_element(values.begin(), values.begin() + (n - 1 - cut), values.end());
+    (*hi)[k] = values[n - 1 - cut];
+  }
+  return true;
+}
+
 void ComputeGeometry(std::span<const Eigen::Vector3f> points, CandidateFeatures& features) {
   features.extent.setZero();
   features.shape = ShapeFeatures{};
   features.eigenvalues.setZero();
   features.centroid_world.setZero();
   features.num_points = 0;
+  features.bounds_lo.setZero();
+  features.bounds_hi.setZero();
   features.geometry_computed = true;
 
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Vector3f bounds_lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
+  Eigen::Vector3f bounds_hi = -bounds_lo;
   uint32_t n = 0;
   for (const auto& p : points) {
     if (!Finite(p)) continue;
     sum += p.cast<double>();
+    bounds_lo = bounds_lo.cwiseMin(p);
+    bounds_hi = bounds_hi.cwiseMax(p);
     ++n;
   }
   features.num_points = n;
   if (n == 0) return;
+  features.bounds_lo = bounds_lo;
+  features.bounds_hi = bounds_hi;
   const Eigen::Vector3d mean = sum / n;
   features.centroid_world = mean.cast<float>();
 

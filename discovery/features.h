@@ -59,6 +59,10 @@ struct FeatureOptions {
   // Voxel size of the Θstatic occupancy grid, metres; 0 skips it. Default 0.02 (2 cm, the
   // default of the static constraint).
   float occupancy_voxel_size = 0.02f;
+  // The mean LAB colour (the global step's colour blocking). Default false.
+  bool mean_lab = false;
+  // Θcolocated's trimmed box at this trim, in [0, 0.25); negative skips it. Default -1.
+  float trimmed_box_fraction = -1.0f;
   // Parameters of the two FPFH computations. Defaults {1 cm, 2 cm, 2.5 cm} and
   // {3 mm, 6 mm, 7.5 mm}.
   FpfhOptions local_fpfh = FpfhOptions::ForVoxelSize(0.01f);
@@ -66,7 +70,7 @@ struct FeatureOptions {
 
   // The local step's descriptors (the defaults).
   static FeatureOptions Local() { return FeatureOptions{}; }
-  // The global step's: 10-bin histogram, 3 mm FPFH, geometry; no occupancy grid.
+  // The global step's: 10-bin histogram, mean LAB, 3 mm FPFH, geometry; no occupancy grid.
   static FeatureOptions Global();
   absl::Status Validate() const;
 };
@@ -90,6 +94,15 @@ const std::vector<Eigen::Vector3f>& WorldPoints(const Candidate& c,
 // The candidate's camera-frame points: points_camera, or pose^-1 * points_world.
 const std::vector<Eigen::Vector3f>& CameraPoints(const Candidate& c,
                                                  std::vector<Eigen::Vector3f>& scratch);
+
+// Mean of RGB colours, converted to OpenCV's 8-bit LAB (zero when `colors` is empty).
+Eigen::Vector3f MeanLab(std::span<const std::array<uint8_t, 3>> colors);
+
+// Per axis, the trim and 1 - trim quantiles of the finite `points` (entries floor(trim * n) and
+// n - 1 - floor(trim * n) of the sorted values), into lo and hi; false when fewer than 3
+// points. trim in [0, 0.5).
+bool TrimmedBounds(std::span<const Eigen::Vector3f> points, float trim, Eigen::Vector3f* lo,
+                   Eigen::Vector3f* hi);
 
 // Joint LAB histogram of RGB colours, normalised to sum 1 (all zeros when `colors` is empty).
 // LAB is OpenCV's 8-bit conversion (L scaled to 0..255, a and b offset by 128); channel value v
@@ -116,7 +129,7 @@ size_t CountCommonKeys(std::span<const uint64_t> a, std::span<const uint64_t> b)
 size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> to, int tolerance);
 
 // PCA of `points`: extent (descending), Lalonde shape features, eigenvalues, centroid,
-// num_points; geometry_computed = true. Other fields of `features` are left alone.
+// num_points, axis-aligned bounds; geometry_computed = true. Other fields of `features` are left alone.
 //
 // Shape features: [16] (Lalonde et al. 2006) defines its saliencies on the eigenvalues of the
 // covariance matrix themselves (scatter l3, linear l1 - l2, surface l2 - l3), not on their square

@@ -245,6 +245,42 @@ TEST(ComputeFeatures, LocalOptionsFillTheLocalDescriptorsOnly) {
   EXPECT_GT(c.features.fpfh_3mm.descriptors.size(), c.features.fpfh_1cm.descriptors.size());
 }
 
+TEST(ComputeFeatures, GlobalOptionsCacheTheBlockingSummaries) {
+  std::vector<Eigen::Vector3f> points = GridCube({0.08f, -0.22f, 0.98f}, 0.005f, 9);
+  points.push_back(Eigen::Vector3f(std::nanf(""), 0, 0));  // ignored, as by the geometry
+  Candidate c = CandidateFrom(points, std::array<uint8_t, 3>{200, 30, 30});
+  FeatureOptions options = FeatureOptions::Global();
+  options.trimmed_box_fraction = 0.2f;  // more than one 81-point layer of the cube at each end
+  ComputeFeatures(c, options);
+  EXPECT_TRUE(c.features.geometry_computed);
+  // The cube spans origin .. origin + 8 steps.
+  EXPECT_NEAR(c.features.bounds_lo.x(), 0.08f, 1e-5);
+  EXPECT_NEAR(c.features.bounds_hi.z(), 1.02f, 1e-5);
+  ASSERT_TRUE(c.features.mean_lab_computed);
+  EXPECT_EQ(c.features.mean_lab, MeanLab(c.colors));
+  EXPECT_GT(c.features.mean_lab[1], 128.0f + 40.0f);  // red: a far above neutral
+  EXPECT_EQ(c.features.trimmed_box_fraction, 0.2f);
+  ASSERT_TRUE(c.features.trimmed_box_valid);
+  Eigen::Vector3f lo, hi;
+  ASSERT_TRUE(TrimmedBounds(points, 0.2f, &lo, &hi));
+  EXPECT_EQ(c.features.trimmed_lo, lo);
+  EXPECT_EQ(c.features.trimmed_hi, hi);
+  EXPECT_GT(lo.x(), c.features.bounds_lo.x());  // a fifth of the points cut at each end
+  EXPECT_LT(hi.y(), c.features.bounds_hi.y());
+}
+
+TEST(TrimmedBounds, QuantilesPerAxisAndTooFewPoints) {
+  std::vector<Eigen::Vector3f> points;
+  for (int i = 0; i < 10; ++i) points.emplace_back(i, -i, 2 * i);
+  Eigen::Vector3f lo, hi;
+  ASSERT_TRUE(TrimmedBounds(points, 0.2f, &lo, &hi));  // cut = floor(0.2 * 10) = 2
+  EXPECT_EQ(lo, Eigen::Vector3f(2, -7, 4));
+  EXPECT_EQ(hi, Eigen::Vector3f(7, -2, 14));
+  points.resize(2);
+  EXPECT_FALSE(TrimmedBounds(points, 0.0f, &lo, &hi));
+  EXPECT_TRUE(MeanLab({}).isZero());
+}
+
 TEST(ComputeFeatures, MissingOnlyKeepsWhatIsThere) {
   Candidate c = CandidateFrom(SpherePoints({0, 0, 1}, 0.05f, 2000), kBlack);
   std::vector<float> sentinel(216, 0.0f);

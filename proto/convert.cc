@@ -207,6 +207,17 @@ void ToProto(const discovery::CandidateFeatures& f, v1::CandidateFeaturesData* o
   out->set_geometry_computed(f.geometry_computed);
   out->set_occupancy_voxel_size(f.occupancy.voxel_size);
   out->mutable_occupancy_keys()->Assign(f.occupancy.keys.begin(), f.occupancy.keys.end());
+  SetVector3(f.bounds_lo, out->mutable_bounds_lo());
+  SetVector3(f.bounds_hi, out->mutable_bounds_hi());
+  out->set_mean_lab_computed(f.mean_lab_computed);
+  if (f.mean_lab_computed) SetVector3(f.mean_lab, out->mutable_mean_lab());
+  if (f.trimmed_box_fraction >= 0.0f) {
+    out->set_trimmed_box_computed(true);
+    out->set_trimmed_box_fraction(f.trimmed_box_fraction);
+    out->set_trimmed_box_valid(f.trimmed_box_valid);
+    SetVector3(f.trimmed_lo, out->mutable_trimmed_lo());
+    SetVector3(f.trimmed_hi, out->mutable_trimmed_hi());
+  }
 }
 
 absl::StatusOr<discovery::CandidateFeatures> FromProto(const v1::CandidateFeaturesData& data) {
@@ -243,6 +254,36 @@ absl::StatusOr<discovery::CandidateFeatures> FromProto(const v1::CandidateFeatur
   f.centroid_world = *centroid;
   f.num_points = data.num_points();
   f.geometry_computed = data.geometry_computed();
+  if (data.bounds_lo_size() == 0 && data.bounds_hi_size() == 0) {
+    f.geometry_computed = false;  // written before the bounds existed: recomputed from the points
+  } else {
+    absl::StatusOr<Eigen::Vector3f> lo = GetVector3(data.bounds_lo(), "CandidateFeaturesData.bounds_lo");
+    if (!lo.ok()) return lo.status();
+    absl::StatusOr<Eigen::Vector3f> hi = GetVector3(data.bounds_hi(), "CandidateFeaturesData.bounds_hi");
+    if (!hi.ok()) return hi.status();
+    f.bounds_lo = *lo;
+    f.bounds_hi = *hi;
+  }
+  if (data.mean_lab_computed()) {
+    absl::StatusOr<Eigen::Vector3f> lab = GetVector3(data.mean_lab(), "CandidateFeaturesData.mean_lab");
+    if (!lab.ok()) return lab.status();
+    f.mean_lab = *lab;
+    f.mean_lab_computed = true;
+  }
+  if (data.trimmed_box_computed()) {
+    if (!(data.trimmed_box_fraction() >= 0.0f && data.trimmed_box_fraction() < 0.25f)) {
+      return Invalid("CandidateFeaturesData.trimmed_box_fraction",
+                     absl::StrCat("must lie in [0, 0.25), got ", data.trimmed_box_fraction()));
+    }
+    absl::StatusOr<Eigen::Vector3f> lo = GetVector3(data.trimmed_lo(), "CandidateFeaturesData.trimmed_lo");
+    if (!lo.ok()) return lo.status();
+    absl::StatusOr<Eigen::Vector3f> hi = GetVector3(data.trimmed_hi(), "CandidateFeaturesData.trimmed_hi");
+    if (!hi.ok()) return hi.status();
+    f.trimmed_box_fraction = data.trimmed_box_fraction();
+    f.trimmed_box_valid = data.trimmed_box_valid();
+    f.trimmed_lo = *lo;
+    f.trimmed_hi = *hi;
+  }
   f.occupancy.voxel_size = data.occupancy_voxel_size();
   f.occupancy.keys.assign(data.occupancy_keys().begin(), data.occupancy_keys().end());
   for (size_t i = 1; i < f.occupancy.keys.size(); ++i) {

@@ -92,6 +92,14 @@ void ExpectSameCandidate(const discovery::Candidate& a, const discovery::Candida
   EXPECT_EQ(fa.geometry_computed, fb.geometry_computed);
   ExpectSameBits(fa.occupancy.voxel_size, fb.occupancy.voxel_size, "occupancy voxel_size");
   EXPECT_EQ(fa.occupancy.keys, fb.occupancy.keys);
+  ExpectSameVector(fa.bounds_lo, fb.bounds_lo, "bounds_lo");
+  ExpectSameVector(fa.bounds_hi, fb.bounds_hi, "bounds_hi");
+  EXPECT_EQ(fa.mean_lab_computed, fb.mean_lab_computed);
+  ExpectSameVector(fa.mean_lab, fb.mean_lab, "mean_lab");
+  ExpectSameBits(fa.trimmed_box_fraction, fb.trimmed_box_fraction, "trimmed_box_fraction");
+  EXPECT_EQ(fa.trimmed_box_valid, fb.trimmed_box_valid);
+  ExpectSameVector(fa.trimmed_lo, fb.trimmed_lo, "trimmed_lo");
+  ExpectSameVector(fa.trimmed_hi, fb.trimmed_hi, "trimmed_hi");
 }
 
 // ---- random data ------------------------------------------------------------------------------
@@ -187,6 +195,14 @@ class Random {
     f.centroid_world = V();
     f.num_points = Below(1 << 20);
     f.geometry_computed = true;
+    f.bounds_lo = V();
+    f.bounds_hi = V();
+    f.mean_lab_computed = true;
+    f.mean_lab = Eigen::Vector3f(F(0, 255), F(0, 255), F(0, 255));
+    f.trimmed_box_fraction = F(0, 0.2f);
+    f.trimmed_box_valid = Below(2) == 1;
+    f.trimmed_lo = V();
+    f.trimmed_hi = V();
     f.occupancy.voxel_size = 0.02f;
     uint64_t key = 0;
     for (int i = 0; i < 40; ++i) f.occupancy.keys.push_back(key += 1 + Below(1000));
@@ -570,6 +586,22 @@ TEST(CandidateConversion, DefaultsRoundTripAndAnEmptyMessageIsValid) {
   discovery::Candidate expected;
   expected.frame_kept = false;
   ExpectSameCandidate(*back, expected);
+}
+
+TEST(CandidateConversion, GeometryWrittenWithoutBoundsIsRecomputed) {
+  Random random(5);
+  const discovery::Candidate candidate = random.Candidate(3);
+  v1::CandidateData message = ThroughTheWire<v1::CandidateData>(candidate);
+  ASSERT_EQ(message.features().bounds_lo_size(), 3);
+  // A record from before the bounds: its geometry reads as not computed, so that
+  // ComputeMissingFeatures computes it (bounds included) from the points.
+  message.mutable_features()->clear_bounds_lo();
+  message.mutable_features()->clear_bounds_hi();
+  absl::StatusOr<discovery::Candidate> back = FromProto(message);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_FALSE(back->features.geometry_computed);
+  message.mutable_features()->add_bounds_lo(1.0f);
+  ExpectInvalid(FromProto(message).status(), {"CandidateFeaturesData.bounds_lo", "has 1 numbers"});
 }
 
 TEST(CandidateConversion, MalformedFieldsAreInvalidAndNamed) {

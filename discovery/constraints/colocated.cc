@@ -43,20 +43,14 @@ absl::StatusOr<std::unique_ptr<Constraint>> ColocatedConstraint::Create(const Op
 }
 
 bool ColocatedConstraint::TrimmedBox(const Candidate& c, float trim, Box* box) {
-  std::vector<Eigen::Vector3f> scratch;
-  const std::vector<Eigen::Vector3f>& points = WorldPoints(c, scratch);
-  const size_t n = points.size();
-  if (n < 3) return false;
-  const size_t cut = static_cast<size_t>(std::floor(trim * static_cast<float>(n)));
-  std::vector<float> values(n);
-  for (int k = 0; k < 3; ++k) {
-    for (size_t i = 0; i < n; ++i) values[i] = points[i][k];
-    std::nth_element(values.begin(), values.begin() + cut, values.end());
-    box->lo[k] = values[cut];
-    std::nth_element(values.begin(), values.begin() + (n - 1 - cut), values.end());
-    box->hi[k] = values[n - 1 - cut];
+  const CandidateFeatures& f = c.features;
+  if (f.trimmed_box_fraction == trim) {  // cached by ComputeFeatures
+    box->lo = f.trimmed_lo;
+    box->hi = f.trimmed_hi;
+    return f.trimmed_box_valid;
   }
-  return true;
+  std::vector<Eigen::Vector3f> scratch;
+  return TrimmedBounds(WorldPoints(c, scratch), trim, &box->lo, &box->hi);
 }
 
 double ColocatedConstraint::Similarity(const Box& a, const Box& b, float margin) {

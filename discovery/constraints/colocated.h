@@ -52,7 +52,8 @@ class ColocatedConstraint : public Constraint {
     Eigen::Vector3f lo = Eigen::Vector3f::Zero();
     Eigen::Vector3f hi = Eigen::Vector3f::Zero();
   };
-  // The trimmed box of the candidate's world points; false when it has fewer than 3 points.
+  // The trimmed box of the candidate's world points (features.h TrimmedBounds; the cached one
+  // when ComputeFeatures made it at this trim); false when it has fewer than 3 points.
   static bool TrimmedBox(const Candidate& c, float trim, Box* box);
   // s of two boxes (before min_similarity), 0 when they are apart.
   static double Similarity(const Box& a, const Box& b, float margin);
