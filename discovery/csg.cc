@@ -1,8 +1,10 @@
 #include "discovery/csg.h"
 
 #include <algorithm>
+#include <atomic>
 #include <map>
 #include <numeric>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 
@@ -57,6 +59,7 @@ absl::Status CsgOptions::Validate() const {
   if (!(p_min >= 0.0 && p_min < 1.0)) {
     return absl::InvalidArgumentError(absl::StrCat("csg.p_min must lie in [0, 1), got ", p_min));
   }
+  if (threads < 1) return absl::InvalidArgumentError(absl::StrCat("csg.threads must be >= 1, got ", threads));
   return absl::OkStatus();
 }
 
@@ -189,12 +192,40 @@ Csg BuildCsgCascade(std::span<const Candidate> candidates, const Csg& theta0,
   CascadeNodes(candidates, cascade, theta0.nodes, theta0.node_weights, options, counters, &g);
   std::vector<char> alive(theta0.num_candidates, 0);
   for (uint32_t i : g.nodes) alive[i] = 1;
-  for (const CsgEdge& e : theta0.edges) {
-    if (!alive[e.a] || !alive[e.b]) continue;
-    double w = e.weight;
-    if (EdgeSurvives(cascade, candidates[e.a], candidates[e.b], &w, options, counters)) {
-      g.edges.push_back({e.a, e.b, w});
+  auto evaluate = [&](size_t begin, size_t end, std::vector<CsgEdge>* kept, ConstraintCounters* c) {
+    for (size_t k = begin; k < end; ++k) {
+      const CsgEdge& e = theta0.edges[k];
+      if (!alive[e.a] || !alive[e.b]) continue;
+      double w = e.weight;
+      if (EdgeSurvives(cascade, candidates[e.a], candidates[e.b], &w, options, c)) kept->push_back({e.a, e.b, w});
     }
+  };
+  // Small graphs are not worth a thread.
+  constexpr size_t kEdgesPerChunk = 512;
+  const size_t n = theta0.edges.size();
+  if (options.threads <= 1 || n <= kEdgesPerChunk) {
+    evaluate(0, n, &g.edges, counters);
+    return g;
+  }
+  // Chunks, not one slice per thread: the costly pairs cluster (crowded places).
+  const size_t chunks = (n + kEdgesPerChunk - 1) / kEdgesPerChunk;
+  std::vector<std::vector<CsgEdge>> kept(chunks);
+  std::vector<ConstraintCounters> chunk_counters(counters != nullptr ? chunks : 0);
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t k; (k = next.fetch_add(1)) < chunks;) {
+      evaluate(k * kEdgesPerChunk, std::min(n, (k + 1) * kEdgesPerChunk), &kept[k],
+               counters != nullptr ? &chunk_counters[k] : nullptr);
+    }
+  };
+  std::vector<std::thread> pool;
+  const size_t extra = std::min<size_t>(options.threads, chunks) - 1;
+  for (size_t t = 0; t < extra; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  for (size_t k = 0; k < chunks; ++k) {
+    g.edges.insert(g.edges.end(), kept[k].begin(), kept[k].end());
+    if (counters != nullptr) counters->Merge(chunk_counters[k]);
   }
   return g;
 }

@@ -44,6 +44,13 @@ struct CsgOptions {
   enum class CascadeOrder { kCheapestFirst, kAsWritten };
   CascadeOrder cascade_order = CascadeOrder::kCheapestFirst;
 
+  // Threads evaluating Algorithm 2's edges: Θ0's edges are cut into contiguous chunks and the
+  // results joined in order, so the graph and the counters are the same for any count. Default
+  // 1 (the local step runs sequences in parallel instead; the global step sets it from
+  // GlobalStepOptions::threads). Must be >= 1. Not part of the JSON form: it never changes a
+  // result.
+  int threads = 1;
+
   absl::Status Validate() const;
 };
 void to_json(nlohmann::json& j, const CsgOptions& o);
