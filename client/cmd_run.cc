@@ -69,7 +69,10 @@ absl::StatusOr<pipeline::PipelineOptions> LoadOptions(const RunArgs& args) {
   }
   if (!args.constraints.empty()) options->local.expression = args.constraints;
   if (!args.global_constraints.empty()) options->global.expression = args.global_constraints;
-  if (args.threads >= 0) options->threads = args.threads;
+  if (args.threads >= 0) {
+    options->threads = args.threads;
+    options->global.threads = args.threads;  // the global step's CSG and object models
+  }
   if (!args.poses.empty()) options->dataset.poses = args.poses;
   LROD_RETURN_IF_ERROR(options->Validate());
   // Expressions are checked before anything is read or stored.
@@ -208,7 +211,10 @@ absl::Status Run(const RunArgs& args) {
     return absl::AbortedError(absl::StrCat("job ", status.job_id(), " ", v1::JobState_Name(status.state()),
                                            ": ", status.error()));
   }
-  LROD_ASSIGN_OR_RETURN(results::RunResults stored, coordinator::LoadRunResults(*store, submitted.job_id()));
+  // The summary needs the objects alone; the points and the members' masks only for --export.
+  const bool exporting = !args.export_dir.empty();
+  LROD_ASSIGN_OR_RETURN(results::RunResults stored,
+                        coordinator::LoadRunResults(*store, submitted.job_id(), exporting, exporting));
   stored.run.dataset = args.dataset;
   stored.run.producer = "lrod " LROD_VERSION;
   if (!args.export_dir.empty()) LROD_RETURN_IF_ERROR(results::WriteResults(stored, args.export_dir));
@@ -268,7 +274,9 @@ void AddRunCommand(CLI::App& app) {
                   std::string("Global constraint expression (default: ") + discovery::kDefaultGlobalExpression + ")");
   run->add_option("--config", args->config_file,
                   "JSON configuration file; any subset of what --print-config shows");
-  run->add_option("--threads", args->threads, "Worker threads (default: one per core)");
+  run->add_option("--threads", args->threads,
+                  "Threads for the sequences and for the global step (default: one per core); the "
+                  "objects are the same for any count");
   run->add_option("--stream", args->stream,
                   "Name of the stream in the store (default: from DATASET). Running the same stream "
                   "again re-uses its stored frames and adds a new job");

@@ -1,9 +1,11 @@
 #include "coordinator/coordinator.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <regex>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -824,7 +826,14 @@ absl::StatusOr<v1::CompleteTaskReply> Coordinator::CompleteTask(const v1::Comple
     return absl::AbortedError(absl::StrCat("task ", t.task_id(), " is ",
                                            v1::TaskState_Name(t.state()), ": result refused"));
   }
-  for (v1::PartialModelData& pm : *result.mutable_partial_models()) pm.set_stream(t.stream());
+  WriteBatch batch;
+  // The points go to their own table: the global step then scans the descriptors alone.
+  for (v1::PartialModelData& pm : *result.mutable_partial_models()) {
+    pm.set_stream(t.stream());
+    batch.Put(Table::kPartialModels, keys::PartialModel(t.job_id(), pm.id()), pm.model().SerializeAsString());
+    pm.clear_model();
+    pm.set_model_stored_apart(true);
+  }
   JobState& job = jobs_[t.job_id()];
   v1::TaskRecord done = t;
   done.set_state(v1::TASK_STATE_DONE);
@@ -842,7 +851,6 @@ absl::StatusOr<v1::CompleteTaskReply> Coordinator::CompleteTask(const v1::Comple
   discovery::ConstraintCounters counters = wire::FromProto(r.local_counters());
   counters.Merge(wire::FromProto(stored.result().counters()));
   wire::ToProto(counters, r.mutable_local_counters());
-  WriteBatch batch;
   batch.Put(Table::kTaskResults, keys::Task(t.job_id(), t.task_id()), stored.SerializeAsString());
   PutTaskLocked(done, batch);
   PutJobLocked(job, batch);
@@ -1016,10 +1024,13 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
                         discovery::BoundExpression::Parse(options.global.expression,
                                                           discovery::ConstraintRegistry::Builtin(),
                                                           options.global.constraint_options));
-  // Every partial model of the job, in id order: the result does not depend on which worker
-  // finished first.
+  // Every partial model of the job, in id order (the result does not depend on which worker
+  // finished first), as descriptors only: memory grows with the compact descriptors, not with
+  // the points, which are read one object at a time below.
+  const discovery::FeatureOptions features = options.global.Features();
   std::vector<discovery::PartialModel> partials;
   std::map<uint64_t, std::string> stream_of_partial;
+  WriteBatch moved;  // points of results stored before partial models had their own table
   absl::Status parse_error;
   LROD_RETURN_IF_ERROR(store_->ScanPrefix(
       Table::kTaskResults, keys::JobPrefix(job_id), [&](std::string_view key, std::string_view value) {
@@ -1031,18 +1042,75 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
         for (const v1::PartialModelData& pm : r->result().partial_models()) {
           absl::StatusOr<discovery::PartialModel> parsed = wire::FromProto(pm);
           if (!parsed.ok()) {
-            parse_error = parsed.status();
+            parse_error = absl::Status(parsed.status().code(),
+                                       absl::StrCat("job ", job_id, ": stored partial model ", pm.id(), ": ",
+                                                    parsed.status().message()));
             return false;
           }
+          if (!pm.model_stored_apart()) {
+            moved.Put(Table::kPartialModels, keys::PartialModel(job_id, pm.id()), pm.model().SerializeAsString());
+          }
+          discovery::CompactPartialModel(*parsed, features);
           stream_of_partial[parsed->id] = pm.stream();
           partials.push_back(std::move(*parsed));
         }
         return true;
       }));
   LROD_RETURN_IF_ERROR(parse_error);
+  if (!moved.empty()) LROD_RETURN_IF_ERROR(store_->Write(moved));
   std::sort(partials.begin(), partials.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
-  LROD_ASSIGN_OR_RETURN(discovery::GlobalStepResult global,
-                        discovery::RunGlobalStep(partials, theta, options.global));
+  LROD_ASSIGN_OR_RETURN(discovery::GlobalClustering clustering,
+                        discovery::ClusterPartialModels(partials, theta, options.global));
+  const auto clustered = std::chrono::steady_clock::now();
+  // One object per cluster, its partial models' points read from the store when it is built:
+  // at most one cluster per thread is in memory. Objects land in cluster order whatever thread
+  // built them.
+  discovery::GlobalStepResult global;
+  global.counters = std::move(clustering.counters);
+  global.csg_edges = clustering.csg_edges;
+  const size_t num_clusters = clustering.clusters.size();
+  global.objects.resize(num_clusters);
+  std::vector<absl::Status> build_status(num_clusters);
+  auto build = [&](size_t k) -> absl::Status {
+    std::vector<discovery::PartialModel> members;
+    for (uint32_t i : clustering.clusters[k]) {
+      const std::string key = keys::PartialModel(job_id, partials[i].id);
+      LROD_ASSIGN_OR_RETURN(std::optional<v1::PointModelData> points,
+                            ReadRecord<v1::PointModelData>(*store_, Table::kPartialModels, key));
+      if (!points.has_value()) {
+        return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ",
+                                                partials[i].id, " are missing from partial_models"));
+      }
+      absl::StatusOr<discovery::PointModel> model = wire::FromProto(*points);
+      if (!model.ok()) {
+        return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ", partials[i].id,
+                                                ": ", model.status().message()));
+      }
+      discovery::PartialModel member = partials[i];  // compact: ids and times, no points
+      member.model = std::move(*model);
+      members.push_back(std::move(member));
+    }
+    std::vector<const discovery::PartialModel*> member_pointers;
+    for (const auto& m : members) member_pointers.push_back(&m);
+    global.objects[k] = discovery::BuildObjectModel(member_pointers, options.global);
+    global.objects[k].id = k + 1;
+    return absl::OkStatus();
+  };
+  std::atomic<size_t> next_cluster{0};
+  auto work = [&] {
+    for (size_t k; (k = next_cluster.fetch_add(1)) < num_clusters;) build_status[k] = build(k);
+  };
+  {
+    std::vector<std::thread> pool;
+    const size_t threads = std::min<size_t>(options.global.ResolvedThreads(), std::max<size_t>(1, num_clusters));
+    for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+  }
+  for (const absl::Status& s : build_status) LROD_RETURN_IF_ERROR(s);
+  spdlog::info("job {}: global step: {} partial models clustered in {:.2f} s, {} objects built in {:.2f} s", job_id,
+               partials.size(), std::chrono::duration<double>(clustered - start).count(), num_clusters,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - clustered).count());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   std::map<uint64_t, const discovery::PartialModel*> partial_by_id;

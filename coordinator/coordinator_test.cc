@@ -4,11 +4,14 @@
 
 #include "coordinator/coordinator.h"
 
+#include <random>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "coordinator/records.h"
+#include "discovery/global_step.h"
 #include "proto/convert.h"
 
 namespace lrod::coordinator {
@@ -119,6 +122,22 @@ class CoordinatorTest : public ::testing::Test {
     r.mutable_lease()->set_epoch(epoch);
     r.mutable_result()->set_candidates(7);
     return r;
+  }
+
+  // Leases and completes every task of the queue; the first task's result carries `partials`.
+  void CompleteAllTasks(const v1::WorkerIdentity& w, const std::vector<v1::PartialModelData>& partials = {}) {
+    bool first = true;
+    for (;;) {
+      auto lease = coordinator_->LeaseTask(w);
+      ASSERT_TRUE(lease.ok());
+      if (!lease->has_task()) break;
+      v1::CompleteTaskRequest commit = Commit(w, lease->task().task_id(), lease->task().epoch());
+      if (first) {
+        for (const auto& pm : partials) *commit.mutable_result()->add_partial_models() = pm;
+      }
+      first = false;
+      ASSERT_TRUE(coordinator_->CompleteTask(commit).ok());
+    }
   }
 
   std::unique_ptr<storage::Store> store_ = storage::NewMemoryStore();
@@ -331,6 +350,110 @@ TEST_F(CoordinatorTest, JobWithEveryTaskDoneRunsTheGlobalStepAndSucceeds) {
   EXPECT_EQ(s.objects(), 0u);
   Reopen();
   EXPECT_EQ(coordinator_->GetJob(job)->state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+// A partial model of a red box (top and two sides, 3 mm grid-ish) at `centre`, with the global
+// step's descriptors, as a worker sends it.
+v1::PartialModelData RedBoxPartialModel(uint64_t sequence, const Eigen::Vector3f& centre, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-0.5f, 0.5f);
+  const Eigen::Vector3f size(0.2f, 0.12f, 0.15f);
+  discovery::PartialModel pm;
+  pm.sequence_id = sequence;
+  pm.id = sequence << 16;
+  pm.candidate_ids = {sequence * 10, sequence * 10 + 1};
+  pm.first_seen = sequence * 10.0;
+  pm.last_seen = sequence * 10.0 + 1.0;
+  for (int i = 0; i < 1500; ++i) {
+    pm.model.points.push_back(centre + Eigen::Vector3f(u(rng) * size.x(), u(rng) * size.y(), size.z() / 2));
+    pm.model.points.push_back(centre + Eigen::Vector3f(u(rng) * size.x(), -size.y() / 2, u(rng) * size.z()));
+    pm.model.points.push_back(centre + Eigen::Vector3f(-size.x() / 2, u(rng) * size.y(), u(rng) * size.z()));
+  }
+  pm.model.colors.assign(pm.model.points.size(), {200, 30, 30});
+  pm.descriptor = discovery::ModelAsCandidate(pm.model, pm.id);
+  discovery::ComputeFeatures(pm.descriptor, discovery::GlobalStepOptions{}.Features());
+  v1::PartialModelData data;
+  wire::ToProto(pm, &data);
+  return data;
+}
+
+TEST_F(CoordinatorTest, PartialModelPointsAreStoredApartAndReadOneObjectAtATime) {
+  for (const bool legacy : {false, true}) {
+    SCOPED_TRACE(legacy ? "task results written with the points inside" : "points apart");
+    store_ = storage::NewMemoryStore();
+    Reopen();
+    ASSERT_TRUE(IngestFrames(0, 120).ok());
+    const uint64_t job = Submit();
+    const v1::WorkerIdentity w = Register();
+    // Two visits of one box, 5 mm apart (drift), both reported with the first task.
+    std::vector<v1::PartialModelData> sent = {RedBoxPartialModel(1, {0, 0, 1}, 1),
+                                              RedBoxPartialModel(2, {0.005f, 0, 1}, 2)};
+    CompleteAllTasks(w, sent);
+    // The task results hold the descriptors; the points are in partial_models.
+    std::vector<std::string> result_keys;
+    ASSERT_TRUE(store_->ScanPrefix(storage::Table::kTaskResults, keys::JobPrefix(job), [&](std::string_view key, std::string_view value) {
+      v1::TaskResultRecord r;
+      EXPECT_TRUE(r.ParseFromArray(value.data(), static_cast<int>(value.size())));
+      for (const auto& pm : r.result().partial_models()) {
+        EXPECT_TRUE(pm.model_stored_apart());
+        EXPECT_TRUE(pm.model().points().empty());
+        EXPECT_TRUE(pm.global_descriptor().points_world().empty());
+      }
+      if (r.result().partial_models_size() > 0) result_keys.emplace_back(key);
+      return true;
+    }).ok());
+    ASSERT_EQ(result_keys.size(), 1u);
+    for (const auto& pm : sent) {
+      auto points = ReadRecord<v1::PointModelData>(*store_, storage::Table::kPartialModels, keys::PartialModel(job, pm.id()));
+      ASSERT_TRUE(points.ok() && points->has_value());
+      EXPECT_EQ((*points)->points(), pm.model().points());
+    }
+    if (legacy) {
+      // As stored before the partial_models table: the points inside the task result.
+      storage::WriteBatch rewrite;
+      auto stored = ReadRecord<v1::TaskResultRecord>(*store_, storage::Table::kTaskResults, result_keys[0]);
+      ASSERT_TRUE(stored.ok() && stored->has_value());
+      v1::TaskResultRecord old = **stored;
+      for (int i = 0; i < old.result().partial_models_size(); ++i) {
+        v1::PartialModelData& pm = *old.mutable_result()->mutable_partial_models(i);
+        *pm.mutable_model() = sent[i].model();
+        pm.set_model_stored_apart(false);
+        rewrite.Delete(storage::Table::kPartialModels, keys::PartialModel(job, pm.id()));
+      }
+      rewrite.Put(storage::Table::kTaskResults, result_keys[0], old.SerializeAsString());
+      ASSERT_TRUE(store_->Write(rewrite).ok());
+    }
+    coordinator_->RunPendingGlobalSteps();
+    const v1::JobStatus s = *coordinator_->GetJob(job);
+    ASSERT_EQ(s.state(), v1::JOB_STATE_SUCCEEDED) << s.error();
+    ASSERT_EQ(s.objects(), 1u);
+    auto object = ReadRecord<v1::ObjectRecord>(*store_, storage::Table::kObjects, keys::Object(1));
+    ASSERT_TRUE(object.ok() && object->has_value());
+    EXPECT_EQ((*object)->partial_model_ids_size(), 2);
+    EXPECT_EQ((*object)->candidate_ids_size(), 4);
+    EXPECT_GT((*object)->summary().points(), 1000u);
+    // A legacy record's points were moved to the table on the way.
+    for (const auto& pm : sent) {
+      auto points = ReadRecord<v1::PointModelData>(*store_, storage::Table::kPartialModels, keys::PartialModel(job, pm.id()));
+      ASSERT_TRUE(points.ok() && points->has_value());
+    }
+  }
+}
+
+TEST_F(CoordinatorTest, MissingPartialModelPointsFailTheJobNamingThem) {
+  ASSERT_TRUE(IngestFrames(0, 120).ok());
+  const uint64_t job = Submit();
+  const v1::WorkerIdentity w = Register();
+  const v1::PartialModelData a = RedBoxPartialModel(1, {0, 0, 1}, 1);
+  const v1::PartialModelData b = RedBoxPartialModel(2, {0.005f, 0, 1}, 2);
+  CompleteAllTasks(w, {a, b});
+  storage::WriteBatch lose;
+  lose.Delete(storage::Table::kPartialModels, keys::PartialModel(job, b.id()));
+  ASSERT_TRUE(store_->Write(lose).ok());
+  coordinator_->RunPendingGlobalSteps();
+  const v1::JobStatus s = *coordinator_->GetJob(job);
+  EXPECT_EQ(s.state(), v1::JOB_STATE_FAILED);
+  EXPECT_THAT(s.error(), HasSubstr("the points of partial model " + std::to_string(b.id()) + " are missing"));
 }
 
 TEST_F(CoordinatorTest, SubmitErrors) {

@@ -34,6 +34,9 @@ inline std::string Frame(std::string_view stream, uint64_t sequence, uint64_t in
 inline std::string Job(uint64_t job) { return storage::KeyBuilder().U64(job).Build(); }
 inline std::string JobPrefix(uint64_t job) { return Job(job); }
 inline std::string Task(uint64_t job, uint64_t task) { return storage::KeyBuilder().U64(job).U64(task).Build(); }
+inline std::string PartialModel(uint64_t job, uint64_t partial_model) {
+  return storage::KeyBuilder().U64(job).U64(partial_model).Build();
+}
 inline std::string Object(uint64_t object) { return storage::KeyBuilder().U64(object).Build(); }
 inline std::string Sighting(std::string_view stream, double first_seen, uint64_t object) {
   return storage::KeyBuilder().Str(stream).F64(first_seen).U64(object).Build();

@@ -57,7 +57,7 @@ absl::StatusOr<uint64_t> LatestSucceededJob(const storage::Store& store) {
 }
 
 absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, uint64_t job_id,
-                                                   bool load_clouds) {
+                                                   bool load_clouds, bool load_candidates) {
   LROD_ASSIGN_OR_RETURN(std::optional<v1::JobRecord> job,
                         ReadRecord<v1::JobRecord>(store, Table::kJobs, keys::Job(job_id)));
   if (!job.has_value()) return absl::NotFoundError(absl::StrCat("no job ", job_id, " in the store"));
@@ -144,6 +144,7 @@ absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, 
   }
 
   // Member candidates with their masks.
+  if (!load_candidates) return out;
   LROD_RETURN_IF_ERROR(store.ScanPrefix(Table::kTaskResults, keys::JobPrefix(job_id), [&](std::string_view key, std::string_view value) {
     absl::StatusOr<v1::TaskResultRecord> r = ParseRecord<v1::TaskResultRecord>(value, "task_results", key);
     if (!r.ok()) {

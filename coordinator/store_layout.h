@@ -26,10 +26,11 @@ absl::StatusOr<std::unique_ptr<storage::Store>> OpenDataDir(const std::string& d
 // The most recent job that SUCCEEDED; NOT_FOUND when there is none.
 absl::StatusOr<uint64_t> LatestSucceededJob(const storage::Store& store);
 
-// The job's kept frames, its member candidates with their masks and object ids, and its objects
-// (with their points when load_clouds). FAILED_PRECONDITION unless the job SUCCEEDED.
+// The job's kept frames, its member candidates with their masks and object ids (when
+// load_candidates), and its objects (with their points when load_clouds). FAILED_PRECONDITION
+// unless the job SUCCEEDED.
 absl::StatusOr<results::RunResults> LoadRunResults(const storage::Store& store, uint64_t job_id,
-                                                   bool load_clouds = true);
+                                                   bool load_clouds = true, bool load_candidates = true);
 
 }  // namespace lrod::coordinator
 

@@ -181,6 +181,31 @@ TEST(Algorithm2Property, SameGraphAsAlgorithm1AndNoMoreEvaluations) {
   }
 }
 
+TEST(Algorithm2, ThreadsGiveTheSameGraphAndCounters) {
+  std::mt19937 rng(7);
+  ConstraintRegistry r;
+  RegisterRandomConstraints(r, rng, 3);
+  auto theta = BoundExpression::Parse("f0 & f1 & f2", r);
+  ASSERT_TRUE(theta.ok()) << theta.status();
+  const auto candidates = MakeCandidates(120);  // 7,140 pairs: 14 chunks
+  const Csg theta0 = Csg::Complete(candidates.size());
+  ConstraintCounters one_counters;
+  const Csg one = BuildCsgCascade(candidates, theta0, *theta, CsgOptions{}, &one_counters);
+  ASSERT_GT(one.num_edges(), 0u);
+  ASSERT_LT(one.num_edges(), theta0.num_edges());
+  for (int threads : {2, 3, 8}) {
+    CsgOptions options;
+    options.threads = threads;
+    ConstraintCounters counters;
+    const Csg many = BuildCsgCascade(candidates, theta0, *theta, options, &counters);
+    ExpectSameGraph(one, many, "threads " + std::to_string(threads));
+    EXPECT_EQ(counters.ToJson(), one_counters.ToJson()) << threads;
+  }
+  CsgOptions bad;
+  bad.threads = 0;
+  EXPECT_EQ(bad.Validate().message(), "csg.threads must be >= 1, got 0");
+}
+
 TEST(Algorithm2Property, CompoundConjunctsGiveAlgorithm1Graph) {
   std::mt19937 rng(7);
   for (int trial = 0; trial < 40; ++trial) {

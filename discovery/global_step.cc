@@ -1,38 +1,35 @@
 #include "discovery/global_step.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
-
-#include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "common/status_macros.h"
+#include "discovery/constraints/app.h"
+#include "discovery/constraints/colocated.h"
 #include "discovery/constraints/shape3d.h"
 #include "discovery/constraints/static.h"
 
 namespace lrod::discovery {
 namespace {
 
-// Mean colour of a model in OpenCV's 8-bit LAB.
-Eigen::Vector3f MeanLab(const PointModel& m) {
-  if (m.colors.empty()) return Eigen::Vector3f::Zero();
-  Eigen::Vector3d rgb = Eigen::Vector3d::Zero();
-  for (const auto& c : m.colors) rgb += Eigen::Vector3d(c[0], c[1], c[2]);
-  rgb /= static_cast<double>(m.colors.size());
-  cv::Mat pixel(1, 1, CV_8UC3, cv::Scalar(rgb.x(), rgb.y(), rgb.z()));
-  cv::Mat lab;
-  cv::cvtColor(pixel, lab, cv::COLOR_RGB2Lab);
-  const cv::Vec3b v = lab.at<cv::Vec3b>(0, 0);
-  return Eigen::Vector3f(v[0], v[1], v[2]);
+float LongestSide(const Candidate& descriptor) {
+  if (descriptor.features.geometry_computed) return descriptor.features.extent[0];
+  CandidateFeatures scratch;
+  return GeometryOf(descriptor, scratch).extent[0];
 }
 
-float LongestSide(const PartialModel& p) {
-  if (p.descriptor.features.geometry_computed) return p.descriptor.features.extent[0];
-  Eigen::Vector3f centroid, size;
-  CentroidAndExtent(p.model.points, &centroid, &size);
-  return size.maxCoeff();
+// The app constraint's bin count in Θglobal's options (its default when not set).
+int AppBins(const nlohmann::json& constraint_options) {
+  if (constraint_options.contains("app") && constraint_options["app"].contains("bins") &&
+      constraint_options["app"]["bins"].is_number_integer()) {
+    return constraint_options["app"]["bins"].get<int>();
+  }
+  return AppConstraint::Options{}.bins;
 }
 
 }  // namespace
@@ -55,13 +52,29 @@ absl::Status GlobalStepOptions::Validate() const {
   if (min_object_candidates < 1) {
     return absl::InvalidArgumentError("global.min_object_candidates must be >= 1");
   }
+  if (threads < 0) return absl::InvalidArgumentError(absl::StrCat("global.threads must be >= 0, got ", threads));
+  if (const int bins = AppBins(constraint_options); bins != 6 && bins != 10) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "global.constraint_options.app.bins must be 6 or 10 (the cached histograms), got ", bins));
+  }
   LROD_RETURN_IF_ERROR(csg.Validate());
   LROD_RETURN_IF_ERROR(clustering.Validate());
   return models.Validate();
 }
 
+int GlobalStepOptions::ResolvedThreads() const {
+  if (threads > 0) return threads;
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
 FeatureOptions GlobalStepOptions::Features() const {
   FeatureOptions f = FeatureOptions::Global();
+  f.lab_histogram_6 = AppBins(constraint_options) == 6;
+  f.lab_histogram_10 = !f.lab_histogram_6;
+  f.trimmed_box_fraction = ColocatedConstraint::Options{}.trim;
+  if (constraint_options.contains("colocated") && constraint_options["colocated"].contains("trim")) {
+    f.trimmed_box_fraction = constraint_options["colocated"]["trim"].get<float>();
+  }
   if (constraint_options.contains("shape3d") && constraint_options["shape3d"].contains("voxel_size")) {
     f.global_fpfh =
         FpfhOptions::ForVoxelSize(constraint_options["shape3d"]["voxel_size"].get<float>());
@@ -90,7 +103,8 @@ void to_json(nlohmann::json& j, const GlobalStepOptions& o) {
        {"blocking_max_size_ratio", o.blocking_max_size_ratio},
        {"blocking_max_color_distance", o.blocking_max_color_distance},
        {"blocking_near_distance", o.blocking_near_distance},
-       {"min_object_candidates", o.min_object_candidates}};
+       {"min_object_candidates", o.min_object_candidates},
+       {"threads", o.threads}};
 }
 
 void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
@@ -104,6 +118,7 @@ void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
   o.blocking_max_color_distance = j.value("blocking_max_color_distance", o.blocking_max_color_distance);
   o.blocking_near_distance = j.value("blocking_near_distance", o.blocking_near_distance);
   o.min_object_candidates = j.value("min_object_candidates", o.min_object_candidates);
+  o.threads = j.value("threads", o.threads);
 }
 
 void CentroidAndExtent(const std::vector<Eigen::Vector3f>& points, Eigen::Vector3f* centroid,
@@ -124,24 +139,47 @@ void CentroidAndExtent(const std::vector<Eigen::Vector3f>& points, Eigen::Vector
   *size = hi - lo;
 }
 
-absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> partial_models,
-                                               const BoundExpression& theta,
-                                               const GlobalStepOptions& options) {
-  GlobalStepResult result;
+void CompactPartialModel(PartialModel& p, const FeatureOptions& features) {
+  ComputeMissingFeatures(p.descriptor, features);
+  p.model = PointModel{};
+  Candidate& d = p.descriptor;
+  d.pixels = {};
+  d.points_camera = {};
+  d.points_world = {};
+  d.colors = {};
+}
+
+absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialModel> partial_models,
+                                                      const BoundExpression& theta,
+                                                      const GlobalStepOptions& options) {
+  GlobalClustering result;
   const size_t n = partial_models.size();
-  std::vector<Candidate> nodes;
-  nodes.reserve(n);
-  for (const PartialModel& p : partial_models) nodes.push_back(p.descriptor);
-  for (size_t i = 0; i < n; ++i) nodes[i].id = i;  // constraints see node indices
+  const FeatureOptions features = options.Features();
+  // The CSG's nodes: each descriptor's features (completed from its points where some are
+  // missing), without the points. Constraints see node indices as ids.
+  std::vector<Candidate> nodes(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Candidate& d = partial_models[i].descriptor;
+    Candidate& node = nodes[i];
+    node.id = i;
+    node.frame_id = d.frame_id;
+    node.sequence_id = d.sequence_id;
+    node.timestamp = d.timestamp;
+    node.frame_kept = d.frame_kept;
+    node.pose = d.pose;
+    node.objectness = d.objectness;
+    node.features = d.features;
+    if (!d.points_world.empty() || !d.points_camera.empty()) {
+      Candidate with_points = d;  // transient: only to fill in what is missing
+      ComputeMissingFeatures(with_points, features);
+      node.features = std::move(with_points.features);
+    }
+  }
 
   // Blocking: Θ0 of the object CSG. Sorted by longest side, each model is paired only with the
   // following ones up to the size ratio, and of those only with the ones of similar colour.
   std::vector<float> longest(n);
-  std::vector<Eigen::Vector3f> lab(n);
-  for (size_t i = 0; i < n; ++i) {
-    longest[i] = LongestSide(partial_models[i]);
-    lab[i] = MeanLab(partial_models[i].model);
-  }
+  for (size_t i = 0; i < n; ++i) longest[i] = LongestSide(nodes[i]);
   std::vector<uint32_t> by_size(n);
   std::iota(by_size.begin(), by_size.end(), 0u);
   std::stable_sort(by_size.begin(), by_size.end(),
@@ -158,7 +196,8 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
       const uint32_t b = by_size[y];
       if (longest[b] > longest[a] * options.blocking_max_size_ratio) break;
       ++blocking.evaluations;
-      if ((lab[a] - lab[b]).norm() > options.blocking_max_color_distance) {
+      if ((nodes[a].features.mean_lab - nodes[b].features.mean_lab).norm() >
+          options.blocking_max_color_distance) {
         ++blocking.rejections;
         continue;
       }
@@ -168,28 +207,22 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
   }
   if (options.blocking_near_distance >= 0.0) {
     // Boxes grown by half the margin each intersect when the grown-by-margin ones would touch.
-    const float half = static_cast<float>(0.5 * options.blocking_near_distance);
+    const Eigen::Vector3f half = Eigen::Vector3f::Constant(static_cast<float>(0.5 * options.blocking_near_distance));
     std::vector<Eigen::Vector3f> lo(n), hi(n);
     for (size_t i = 0; i < n; ++i) {
-      const auto& points = partial_models[i].model.points;
-      lo[i] = Eigen::Vector3f::Constant(std::numeric_limits<float>::infinity());
-      hi[i] = -lo[i];
-      for (const auto& p : points) {
-        lo[i] = lo[i].cwiseMin(p);
-        hi[i] = hi[i].cwiseMax(p);
-      }
-      lo[i] -= Eigen::Vector3f::Constant(half);
-      hi[i] += Eigen::Vector3f::Constant(half);
+      lo[i] = nodes[i].features.bounds_lo - half;
+      hi[i] = nodes[i].features.bounds_hi + half;
     }
+    auto has_points = [&](uint32_t i) { return nodes[i].features.num_points > 0; };
     std::vector<uint32_t> by_x(n);
     std::iota(by_x.begin(), by_x.end(), 0u);
     std::stable_sort(by_x.begin(), by_x.end(), [&](uint32_t a, uint32_t b) { return lo[a].x() < lo[b].x(); });
     for (size_t x = 0; x < n; ++x) {
       const uint32_t a = by_x[x];
-      if (partial_models[a].model.empty()) continue;
+      if (!has_points(a)) continue;
       for (size_t y = x + 1; y < n && lo[by_x[y]].x() <= hi[a].x(); ++y) {
         const uint32_t b = by_x[y];
-        if (partial_models[b].model.empty()) continue;
+        if (!has_points(b)) continue;
         if ((lo[a].array() > hi[b].array()).any() || (lo[b].array() > hi[a].array()).any()) continue;
         theta0.edges.push_back({std::min(a, b), std::max(a, b), 1.0});
       }
@@ -205,41 +238,70 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
   blocking.passes = theta0.edges.size();
   blocking.evaluations = blocking.passes + blocking.rejections;
 
-  const Csg graph = BuildCsgCascade(nodes, theta0, theta, options.csg, &result.counters);
+  CsgOptions csg = options.csg;
+  csg.threads = options.ResolvedThreads();
+  const Csg graph = BuildCsgCascade(nodes, theta0, theta, csg, &result.counters);
   result.csg_edges = graph.num_edges();
   // Partial models that fail Θglobal's node part are dropped, as Algorithm 2 drops nodes.
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,
                         ClusterCsg(graph, options.clustering));
-
-  uint64_t next_id = 1;
-  for (const std::vector<uint32_t>& cluster : clusters) {
-    ObjectModel object;
-    std::vector<const PointModel*> parts;
-    for (uint32_t i : cluster) {
-      const PartialModel& p = partial_models[i];
-      parts.push_back(&p.model);
-      object.partial_model_ids.push_back(p.id);
-      object.candidate_ids.insert(object.candidate_ids.end(), p.candidate_ids.begin(),
-                                  p.candidate_ids.end());
-      object.sequence_ids.push_back(p.sequence_id);
-      if (object.partial_model_ids.size() == 1) {
-        object.first_seen = p.first_seen;
-        object.last_seen = p.last_seen;
-      }
-      object.first_seen = std::min(object.first_seen, p.first_seen);
-      object.last_seen = std::max(object.last_seen, p.last_seen);
-    }
-    if (static_cast<int>(object.candidate_ids.size()) < options.min_object_candidates) continue;
-    std::sort(object.partial_model_ids.begin(), object.partial_model_ids.end());
-    std::sort(object.candidate_ids.begin(), object.candidate_ids.end());
-    std::sort(object.sequence_ids.begin(), object.sequence_ids.end());
-    object.sequence_ids.erase(std::unique(object.sequence_ids.begin(), object.sequence_ids.end()),
-                              object.sequence_ids.end());
-    object.model = MergeModels(parts, options.models);
-    CentroidAndExtent(object.model.points, &object.centroid, &object.size);
-    object.id = next_id++;
-    result.objects.push_back(std::move(object));
+  for (std::vector<uint32_t>& cluster : clusters) {
+    size_t candidates = 0;
+    for (uint32_t i : cluster) candidates += partial_models[i].candidate_ids.size();
+    if (candidates < static_cast<size_t>(options.min_object_candidates)) continue;
+    result.clusters.push_back(std::move(cluster));
   }
+  return result;
+}
+
+ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options) {
+  ObjectModel object;
+  std::vector<const PointModel*> parts;
+  for (const PartialModel* p : members) {
+    parts.push_back(&p->model);
+    object.partial_model_ids.push_back(p->id);
+    object.candidate_ids.insert(object.candidate_ids.end(), p->candidate_ids.begin(), p->candidate_ids.end());
+    object.sequence_ids.push_back(p->sequence_id);
+    if (object.partial_model_ids.size() == 1) {
+      object.first_seen = p->first_seen;
+      object.last_seen = p->last_seen;
+    }
+    object.first_seen = std::min(object.first_seen, p->first_seen);
+    object.last_seen = std::max(object.last_seen, p->last_seen);
+  }
+  std::sort(object.partial_model_ids.begin(), object.partial_model_ids.end());
+  std::sort(object.candidate_ids.begin(), object.candidate_ids.end());
+  std::sort(object.sequence_ids.begin(), object.sequence_ids.end());
+  object.sequence_ids.erase(std::unique(object.sequence_ids.begin(), object.sequence_ids.end()),
+                            object.sequence_ids.end());
+  object.model = MergeModels(parts, options.models);
+  CentroidAndExtent(object.model.points, &object.centroid, &object.size);
+  return object;
+}
+
+absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> partial_models,
+                                               const BoundExpression& theta,
+                                               const GlobalStepOptions& options) {
+  LROD_ASSIGN_OR_RETURN(GlobalClustering clustering, ClusterPartialModels(partial_models, theta, options));
+  GlobalStepResult result;
+  result.counters = std::move(clustering.counters);
+  result.csg_edges = clustering.csg_edges;
+  const size_t num_clusters = clustering.clusters.size();
+  result.objects.resize(num_clusters);
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t k; (k = next.fetch_add(1)) < num_clusters;) {
+      std::vector<const PartialModel*> members;
+      for (uint32_t i : clustering.clusters[k]) members.push_back(&partial_models[i]);
+      result.objects[k] = BuildObjectModel(members, options);
+      result.objects[k].id = k + 1;
+    }
+  };
+  std::vector<std::thread> pool;
+  const size_t threads = std::min<size_t>(options.ResolvedThreads(), std::max<size_t>(1, num_clusters));
+  for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
   return result;
 }
 

@@ -68,9 +68,19 @@ struct GlobalStepOptions {
   double blocking_near_distance = 0.05;
   // Objects made of fewer candidates are not stored. Default 2. Must be >= 1.
   int min_object_candidates = 2;
+  // Threads for the object CSG's edges and for building object models; 0 = every core. The
+  // objects are the same for any count. Default 0. Must be >= 0.
+  int threads = 0;
+  // `threads`, with 0 resolved to the machine's cores.
+  int ResolvedThreads() const;
 
+  // Also refuses an app bin count other than 6 or 10: the step's constraints read cached
+  // descriptors (Features()), so that partial models can be clustered without their points.
   absl::Status Validate() const;
-  // The descriptors the partial models need for this step's constraints.
+  // The descriptors the partial models need for this step: every one its constraints and its
+  // blocking read (histogram at app's bin count, FPFH at shape3d's voxel size and
+  // max_descriptors, occupancy at static's voxel size, colocated's trimmed box, geometry and
+  // mean colour). With them cached, ClusterPartialModels never reads a point.
   FeatureOptions Features() const;
 };
 void to_json(nlohmann::json& j, const GlobalStepOptions& o);
@@ -94,9 +104,34 @@ struct GlobalStepResult {
   size_t csg_edges = 0;
 };
 
+// The step in one call: ClusterPartialModels, then BuildObjectModel per cluster.
 absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> partial_models,
                                                const BoundExpression& theta,
                                                const GlobalStepOptions& options);
+
+// The step in two halves, so that a caller holding many partial models (the coordinator) keeps
+// only their descriptors in memory and reads each cluster's points when its object is built.
+struct GlobalClustering {
+  // Indices into the partial models, ascending within a cluster; clusters ordered by their
+  // smallest index; those with fewer than min_object_candidates candidates left out. Cluster k
+  // becomes object k + 1.
+  std::vector<std::vector<uint32_t>> clusters;
+  ConstraintCounters counters;  // includes "blocking"
+  size_t csg_edges = 0;
+};
+// The object CSG and its clusters. Reads the partial models' descriptor features and ids, never
+// their points, when the descriptors hold what GlobalStepOptions::Features() asks for (see
+// CompactPartialModel); a descriptor that lacks some is completed from its points. Partial
+// models without points (features.num_points == 0) are not paired by the near-box blocking.
+absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialModel> partial_models,
+                                                      const BoundExpression& theta,
+                                                      const GlobalStepOptions& options);
+// The object of one cluster: ids, sightings and times of `members`, and their models aligned
+// and merged (MergeModels). `members` must hold their points. The id is left 0.
+ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options);
+// Completes p's descriptor with `features` (from its points), then drops every point, colour
+// and pixel of it and of its model: what is left is what ClusterPartialModels reads.
+void CompactPartialModel(PartialModel& p, const FeatureOptions& features);
 
 // Centroid and axis-aligned world-frame extent of a point set.
 void CentroidAndExtent(const std::vector<Eigen::Vector3f>& points, Eigen::Vector3f* centroid,

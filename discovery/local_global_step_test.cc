@@ -198,5 +198,121 @@ TEST(GlobalStep, PartialCsgOptionsKeepTheStepDefaults) {
   EXPECT_EQ(std::string(bad.Validate().message()), "global.blocking_near_distance must be finite");
 }
 
+
+// Partial models of the two boxes from three visits, with the global step's descriptors.
+std::vector<PartialModel> ThreeVisits(const GlobalStepOptions& global) {
+  auto theta = BoundExpression::Parse(kExpression, ConstraintRegistry::Builtin());
+  EXPECT_TRUE(theta.ok());
+  std::vector<PartialModel> partials;
+  for (uint64_t seq : {1, 2, 3}) {
+    const auto candidates = TwoBoxSequence(seq, 3, Eigen::Vector3f(0.01f * (seq - 1), 0, 0));
+    auto local = RunLocalStep(candidates, *theta, LocalStepOptions{}, global.Features());
+    EXPECT_TRUE(local.ok());
+    for (auto& p : local->partial_models) partials.push_back(std::move(p));
+  }
+  return partials;
+}
+
+TEST(GlobalStep, CompactDescriptorsClusterAsTheFullPartialModels) {
+  // colocated reads a box of the points; the others their histograms, FPFH, occupancy and
+  // geometry. Without points, each must find what it reads cached.
+  for (const std::string& expression : {std::string(kDefaultGlobalExpression),
+                                       std::string("colocated & size & app & shape3d")}) {
+    SCOPED_TRACE(expression);
+    GlobalStepOptions global;
+    global.expression = expression;
+    global.blocking_near_distance = 0.05;
+    std::vector<PartialModel> full = ThreeVisits(global);
+    ASSERT_EQ(full.size(), 6u);
+    std::vector<PartialModel> compact = full;
+    for (PartialModel& p : compact) {
+      CompactPartialModel(p, global.Features());
+      EXPECT_TRUE(p.model.empty());
+      EXPECT_TRUE(p.descriptor.points_world.empty());
+      EXPECT_TRUE(p.descriptor.colors.empty());
+    }
+    auto theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(),
+                                        global.constraint_options);
+    ASSERT_TRUE(theta.ok()) << theta.status();
+    auto from_full = ClusterPartialModels(full, *theta, global);
+    auto from_compact = ClusterPartialModels(compact, *theta, global);
+    ASSERT_TRUE(from_full.ok() && from_compact.ok());
+    EXPECT_EQ(from_compact->clusters, from_full->clusters);
+    EXPECT_EQ(from_compact->clusters.size(), 2u);
+    EXPECT_EQ(from_compact->csg_edges, from_full->csg_edges);
+    EXPECT_EQ(from_compact->counters.ToJson(), from_full->counters.ToJson());
+
+    // Objects built cluster by cluster are the one-call step's.
+    auto whole = RunGlobalStep(full, *theta, global);
+    ASSERT_TRUE(whole.ok());
+    ASSERT_EQ(whole->objects.size(), from_compact->clusters.size());
+    for (size_t k = 0; k < from_compact->clusters.size(); ++k) {
+      std::vector<const PartialModel*> members;
+      for (uint32_t i : from_compact->clusters[k]) members.push_back(&full[i]);
+      const ObjectModel object = BuildObjectModel(members, global);
+      EXPECT_EQ(object.partial_model_ids, whole->objects[k].partial_model_ids);
+      EXPECT_EQ(object.candidate_ids, whole->objects[k].candidate_ids);
+      EXPECT_EQ(object.model.points, whole->objects[k].model.points);
+    }
+  }
+}
+
+TEST(GlobalStep, DescriptorsMissingAFeatureAreCompletedFromTheirPoints) {
+  GlobalStepOptions global;
+  global.expression = "colocated & app";
+  std::vector<PartialModel> partials = ThreeVisits(global);
+  auto theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(),
+                                      global.constraint_options);
+  ASSERT_TRUE(theta.ok());
+  auto expected = ClusterPartialModels(partials, *theta, global);
+  ASSERT_TRUE(expected.ok());
+  // Written by an older worker: no trimmed box, no mean colour.
+  for (PartialModel& p : partials) {
+    p.descriptor.features.trimmed_box_fraction = -1.0f;
+    p.descriptor.features.mean_lab_computed = false;
+    p.descriptor.features.mean_lab.setZero();
+  }
+  auto completed = ClusterPartialModels(partials, *theta, global);
+  ASSERT_TRUE(completed.ok());
+  EXPECT_EQ(completed->clusters, expected->clusters);
+  EXPECT_EQ(completed->counters.ToJson(), expected->counters.ToJson());
+}
+
+TEST(GlobalStep, ThreadsGiveTheSameObjects) {
+  GlobalStepOptions global;
+  std::vector<PartialModel> partials = ThreeVisits(global);
+  auto theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(),
+                                      global.constraint_options);
+  ASSERT_TRUE(theta.ok());
+  global.threads = 1;
+  auto one = RunGlobalStep(partials, *theta, global);
+  global.threads = 3;
+  auto three = RunGlobalStep(partials, *theta, global);
+  ASSERT_TRUE(one.ok() && three.ok());
+  ASSERT_EQ(one->objects.size(), 2u);
+  ASSERT_EQ(three->objects.size(), one->objects.size());
+  for (size_t k = 0; k < one->objects.size(); ++k) {
+    EXPECT_EQ(three->objects[k].id, one->objects[k].id);
+    EXPECT_EQ(three->objects[k].partial_model_ids, one->objects[k].partial_model_ids);
+    EXPECT_EQ(three->objects[k].model.points, one->objects[k].model.points);
+  }
+  EXPECT_EQ(three->counters.ToJson(), one->counters.ToJson());
+  global.threads = -1;
+  EXPECT_EQ(global.Validate().message(), "global.threads must be >= 0, got -1");
+}
+
+TEST(GlobalStepOptions, RefusesAnAppBinCountWithoutACachedHistogram) {
+  GlobalStepOptions global;
+  global.constraint_options["app"] = {{"bins", 8}};
+  const absl::Status s = global.Validate();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("global.constraint_options.app.bins must be 6 or 10"), std::string::npos)
+      << s.message();
+  global.constraint_options["app"] = {{"bins", 6}};
+  EXPECT_TRUE(global.Validate().ok());
+  EXPECT_TRUE(global.Features().lab_histogram_6);
+  EXPECT_FALSE(global.Features().lab_histogram_10);
+}
+
 }  // namespace
 }  // namespace lrod::discovery

@@ -17,6 +17,7 @@ std::string_view TableName(Table table) {
     case Table::kObjects: return "objects";
     case Table::kObjectModels: return "object_models";
     case Table::kSightings: return "sightings";
+    case Table::kPartialModels: return "partial_models";
   }
   return "unknown";
 }

@@ -32,11 +32,13 @@ enum class Table {
   kObjects,        // object id -> ObjectRecord (summary, members, sightings)
   kObjectModels,   // object id -> PointModelData (the points, apart so listing never reads them)
   kSightings,      // stream, first seen, object id -> Sighting
+  kPartialModels,  // job id, partial model id -> PointModelData (apart from the task results, so
+                   // the global step reads the descriptors without the points)
 };
 inline constexpr Table kAllTables[] = {Table::kMeta,        Table::kStreams, Table::kFrames,
                                        Table::kSequences,   Table::kJobs,    Table::kTasks,
                                        Table::kTaskResults, Table::kObjects, Table::kObjectModels,
-                                       Table::kSightings};
+                                       Table::kSightings,   Table::kPartialModels};
 // "meta", "streams", "frames", ... (RocksDB column family names).
 std::string_view TableName(Table table);
 

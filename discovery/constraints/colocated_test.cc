@@ -91,6 +91,26 @@ TEST(ColocatedConstraint, StrayPointsDoNotStretchTheBox) {
   EXPECT_GT(ColocatedConstraint{untrimmed}.EdgeProbability(a, b), 0.5);
 }
 
+TEST(ColocatedConstraint, ReadsTheCachedBoxOfItsTrimWithoutThePoints) {
+  const ColocatedConstraint colocated{ColocatedConstraint::Options{}};
+  Candidate a = HalfCylinder(0, 0, 0.04f, 0.12f, 0.0f);
+  Candidate b = HalfCylinder(0.005f, 0, 0.04f, 0.12f, static_cast<float>(M_PI));
+  const double expected = colocated.EdgeProbability(a, b);
+  EXPECT_GT(expected, 0.5);
+  FeatureOptions cache;
+  cache.trimmed_box_fraction = ColocatedConstraint::Options{}.trim;
+  for (Candidate* c : {&a, &b}) {
+    ComputeFeatures(*c, cache);
+    c->points_world.clear();
+    c->points_camera.clear();
+  }
+  EXPECT_DOUBLE_EQ(colocated.EdgeProbability(a, b), expected);
+  // A box cached at another trim is not used: without points there is then no box.
+  ColocatedConstraint::Options other;
+  other.trim = 0.1f;
+  EXPECT_DOUBLE_EQ(ColocatedConstraint{other}.EdgeProbability(a, b), 0.0);
+}
+
 TEST(ColocatedConstraint, FewerThanThreePointsGiveZero) {
   const ColocatedConstraint colocated{ColocatedConstraint::Options{}};
   const Candidate a = SolidBox(0.0f, 0.1f, 0.0f, 0.1f, 0.2f);
