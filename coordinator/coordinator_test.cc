@@ -371,6 +371,7 @@ v1::PartialModelData RedBoxPartialModel(uint64_t sequence, const Eigen::Vector3f
   }
   pm.model.colors.assign(pm.model.points.size(), {200, 30, 30});
   pm.descriptor = discovery::ModelAsCandidate(pm.model, pm.id);
+  pm.descriptor.objectness = 0.9f;  // its candidates' mean
   discovery::ComputeFeatures(pm.descriptor, discovery::GlobalStepOptions{}.Features());
   v1::PartialModelData data;
   wire::ToProto(pm, &data);

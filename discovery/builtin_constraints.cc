@@ -2,6 +2,7 @@
 
 #include "discovery/constraints/app.h"
 #include "discovery/constraints/colocated.h"
+#include "discovery/constraints/objectness.h"
 #include "discovery/constraints/planar.h"
 #include "discovery/constraints/sequencing.h"
 #include "discovery/constraints/shape.h"
@@ -20,6 +21,7 @@ void RegisterBuiltinConstraints(ConstraintRegistry& registry) {
   registry.Add<SupportConstraint>();
   registry.Add<TablesConstraint>();
   registry.Add<PlanarConstraint>();
+  registry.Add<ObjectnessConstraint>();
   registry.Add<StaticConstraint>();
   registry.Add<ColocatedConstraint>();
   registry.Add<SizeConstraint>();

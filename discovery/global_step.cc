@@ -109,7 +109,13 @@ void to_json(nlohmann::json& j, const GlobalStepOptions& o) {
 
 void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
   o.expression = j.value("expression", o.expression);
-  if (j.contains("constraint_options")) o.constraint_options = j.at("constraint_options");
+  if (j.contains("constraint_options")) {
+    // Merged, so that {"objectness": {...}} does not silently drop app's 10 bins.
+    if (!j.at("constraint_options").is_object()) {
+      throw nlohmann::json::type_error::create(302, "global.constraint_options must be an object", &j);
+    }
+    o.constraint_options.merge_patch(j.at("constraint_options"));
+  }
   // In place: a partial object overrides only what it names, keeping this step's defaults.
   if (j.contains("csg")) from_json(j.at("csg"), o.csg);
   if (j.contains("clustering")) from_json(j.at("clustering"), o.clustering);

@@ -27,13 +27,18 @@ namespace lrod::discovery {
 // simulated kitchen (BENCHMARKS.md) size, shape, app and shape3d alone merged look-alikes and
 // left revisits apart: no pair of different objects overlapped by more than 0.5, while most
 // pairs of the same object did. An object moved between visits yields one object per place.
-inline constexpr char kDefaultGlobalExpression[] = "static & size & shape & app & shape3d";
+// Θobjectness in front drops partial models whose candidates were mostly patches cut out of
+// larger surfaces (cabinet fronts, shelf boards): on the simulated kitchen and office, seeds
+// 1-3, precision rose by 0.02-0.11 at the same recall in 5 of 6 runs (BENCHMARKS.md).
+inline constexpr char kDefaultGlobalExpression[] =
+    "objectness & static & size & shape & app & shape3d";
 
 struct GlobalStepOptions {
   // Θglobal. Default kDefaultGlobalExpression.
   std::string expression = kDefaultGlobalExpression;
   // Options of its constraints. Default: app on 10-bin histograms, shape3d on 3 mm FPFH (§VII-A);
-  // static on 2 cm cells with 1 cell of tolerance (odometry drift between visits).
+  // static on 2 cm cells with 1 cell of tolerance (odometry drift between visits). In JSON it
+  // is merged into these defaults (RFC 7396: a constraint's fields override, null removes).
   nlohmann::json constraint_options = {{"app", {{"bins", 10}}},
                                        {"shape3d", {{"voxel_size", 0.003}}},
                                        {"static", {{"voxel_size", 0.02}, {"tolerance_voxels", 1}}}};

@@ -35,6 +35,7 @@ Candidate MakeCandidate(uint64_t id, uint64_t sequence, double t, const Eigen::V
   c.points_camera = c.points_world;
   c.colors.assign(c.points_world.size(), color);
   c.pixels = {static_cast<uint32_t>(id % 1000)};
+  c.objectness = 0.9f;  // a box standing free
   ComputeFeatures(c, FeatureOptions::Local());
   return c;
 }
@@ -299,6 +300,48 @@ TEST(GlobalStep, ThreadsGiveTheSameObjects) {
   EXPECT_EQ(three->counters.ToJson(), one->counters.ToJson());
   global.threads = -1;
   EXPECT_EQ(global.Validate().message(), "global.threads must be >= 0, got -1");
+}
+
+TEST(LocalStep, APartialModelsObjectnessIsItsCandidatesMean) {
+  auto candidates = TwoBoxSequence(3, 4, Eigen::Vector3f::Zero());
+  const float red_scores[] = {1.0f, 0.8f, 0.6f, 0.2f};
+  for (size_t i = 0; i < candidates.size(); i += 2) candidates[i].objectness = red_scores[i / 2];
+  auto theta = BoundExpression::Parse(kExpression, ConstraintRegistry::Builtin());
+  ASSERT_TRUE(theta.ok());
+  auto result = RunLocalStep(candidates, *theta, LocalStepOptions{}, FeatureOptions::Global());
+  ASSERT_TRUE(result.ok());
+  ASSERT_EQ(result->partial_models.size(), 2u);
+  EXPECT_FLOAT_EQ(result->partial_models[0].descriptor.objectness, 0.65f);  // the red box
+  EXPECT_FLOAT_EQ(result->partial_models[1].descriptor.objectness, 0.9f);
+}
+
+TEST(GlobalStep, PartialModelsOfSurfacePatchesMakeNoObject) {
+  GlobalStepOptions global;
+  std::vector<PartialModel> partials = ThreeVisits(global);
+  // The blue box's partial models scored like a cabinet front cut out by colour.
+  for (PartialModel& p : partials) {
+    if (p.id & 1) p.descriptor.objectness = 0.5f;
+  }
+  auto theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(),
+                                      global.constraint_options);
+  ASSERT_TRUE(theta.ok());
+  auto result = RunGlobalStep(partials, *theta, global);
+  ASSERT_TRUE(result.ok());
+  ASSERT_EQ(result->objects.size(), 1u);
+  for (uint64_t id : result->objects[0].partial_model_ids) EXPECT_EQ(id & 1, 0u);
+  EXPECT_EQ(result->counters.node["objectness"].rejections, 3u);
+}
+
+TEST(GlobalStepOptions, ConstraintOptionsInJsonMergeIntoTheDefaults) {
+  const nlohmann::json j = {{"constraint_options", {{"objectness", {{"min_objectness", 0.7}}},
+                                                    {"static", {{"tolerance_voxels", 2}}},
+                                                    {"shape3d", nullptr}}}};
+  const GlobalStepOptions o = j.get<GlobalStepOptions>();
+  EXPECT_EQ(o.constraint_options["app"]["bins"], 10);                 // kept
+  EXPECT_EQ(o.constraint_options["objectness"]["min_objectness"], 0.7);  // added
+  EXPECT_EQ(o.constraint_options["static"]["voxel_size"], 0.02);      // kept beside the override
+  EXPECT_EQ(o.constraint_options["static"]["tolerance_voxels"], 2);
+  EXPECT_FALSE(o.constraint_options.contains("shape3d"));             // null removes
 }
 
 TEST(GlobalStepOptions, RefusesAnAppBinCountWithoutACachedHistogram) {

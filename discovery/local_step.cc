@@ -73,6 +73,10 @@ absl::StatusOr<LocalStepResult> RunLocalStep(std::span<const Candidate> candidat
     pm.descriptor = ModelAsCandidate(pm.model, pm.id);
     pm.descriptor.sequence_id = pm.sequence_id;
     pm.descriptor.timestamp = pm.first_seen;
+    // A partial model's objectness is its candidates' mean (Θobjectness in the global step).
+    double objectness = 0.0;
+    for (const Candidate* c : members) objectness += c->objectness;
+    pm.descriptor.objectness = static_cast<float>(objectness / static_cast<double>(members.size()));
     ComputeFeatures(pm.descriptor, global_features);
     result.partial_models.push_back(std::move(pm));
   }
