@@ -19,6 +19,7 @@ OFFICE_MINUTES=${2:-4}
 SEEDS=${3:-1}
 PRESETS=${ABLATION_PRESETS:-kitchen office}
 WORK=${ABLATION_WORK:-$(mktemp -d /tmp/lrod-ablation.XXXXXX)}
+mkdir -p "$WORK"
 
 command -v jq >/dev/null || { echo "ablation.sh: jq is missing (scripts/setup installs it)" >&2; exit 2; }
 [[ -x "$LROD" ]] || { echo "ablation.sh: no lrod binary at $LROD (set LROD)" >&2; exit 2; }
