@@ -1,7 +1,10 @@
 #pragma once
 // A fixed pool of worker threads running submitted tasks in FIFO order. Results come back
-// through std::future, so callers collect them in their own (deterministic) order.
+// through std::future, so callers collect them in their own (deterministic) order. ParallelFor
+// runs a loop's iterations on a few threads for work that needs no pool of its own.
 
+#include <algorithm>
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -12,11 +15,31 @@
 
 namespace lrod {
 
+// `threads`, or one per hardware thread when 0.
+inline unsigned ResolveThreads(unsigned threads) {
+  return threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Calls fn(i) for every i in [0, n), on up to ResolveThreads(threads) threads (the caller's
+// included), each taking the next index; returns when every call has. Callers write results
+// by index, so the outcome does not depend on the thread count.
+inline void ParallelFor(size_t n, unsigned threads, const std::function<void(size_t)>& fn) {
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i; (i = next.fetch_add(1)) < n;) fn(i);
+  };
+  std::vector<std::thread> helpers;
+  const size_t count = std::min<size_t>(ResolveThreads(threads), std::max<size_t>(1, n));
+  for (size_t t = 1; t < count; ++t) helpers.emplace_back(work);
+  work();
+  for (std::thread& t : helpers) t.join();
+}
+
 class ThreadPool {
  public:
   // `threads` workers; 0 means one per hardware thread.
   explicit ThreadPool(unsigned threads) {
-    if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+    threads = ResolveThreads(threads);
     for (unsigned i = 0; i < threads; ++i) workers_.emplace_back([this] { Work(); });
   }
   ThreadPool(const ThreadPool&) = delete;

@@ -1,11 +1,9 @@
 #include "coordinator/coordinator.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <regex>
-#include <thread>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -13,6 +11,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/status_macros.h"
+#include "common/thread_pool.h"
 #include "coordinator/records.h"
 #include "coordinator/store_layout.h"
 #include "discovery/global_step.h"
@@ -1086,7 +1085,13 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
         return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ", partials[i].id,
                                                 ": ", model.status().message()));
       }
-      discovery::PartialModel member = partials[i];  // compact: ids and times, no points
+      // What BuildObjectModel reads: ids, times and the points (not the descriptor).
+      discovery::PartialModel member;
+      member.id = partials[i].id;
+      member.sequence_id = partials[i].sequence_id;
+      member.candidate_ids = partials[i].candidate_ids;
+      member.first_seen = partials[i].first_seen;
+      member.last_seen = partials[i].last_seen;
       member.model = std::move(*model);
       members.push_back(std::move(member));
     }
@@ -1096,17 +1101,8 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
     global.objects[k].id = k + 1;
     return absl::OkStatus();
   };
-  std::atomic<size_t> next_cluster{0};
-  auto work = [&] {
-    for (size_t k; (k = next_cluster.fetch_add(1)) < num_clusters;) build_status[k] = build(k);
-  };
-  {
-    std::vector<std::thread> pool;
-    const size_t threads = std::min<size_t>(options.global.ResolvedThreads(), std::max<size_t>(1, num_clusters));
-    for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
-  }
+  ParallelFor(num_clusters, static_cast<unsigned>(options.global.threads),
+              [&](size_t k) { build_status[k] = build(k); });
   for (const absl::Status& s : build_status) LROD_RETURN_IF_ERROR(s);
   spdlog::info("job {}: global step: {} partial models clustered in {:.2f} s, {} objects built in {:.2f} s", job_id,
                partials.size(), std::chrono::duration<double>(clustered - start).count(), num_clusters,

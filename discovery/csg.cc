@@ -1,12 +1,11 @@
 #include "discovery/csg.h"
 
 #include <algorithm>
-#include <atomic>
 #include <map>
 #include <numeric>
-#include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "common/thread_pool.h"
 
 namespace lrod::discovery {
 namespace {
@@ -211,18 +210,10 @@ Csg BuildCsgCascade(std::span<const Candidate> candidates, const Csg& theta0,
   const size_t chunks = (n + kEdgesPerChunk - 1) / kEdgesPerChunk;
   std::vector<std::vector<CsgEdge>> kept(chunks);
   std::vector<ConstraintCounters> chunk_counters(counters != nullptr ? chunks : 0);
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t k; (k = next.fetch_add(1)) < chunks;) {
-      evaluate(k * kEdgesPerChunk, std::min(n, (k + 1) * kEdgesPerChunk), &kept[k],
-               counters != nullptr ? &chunk_counters[k] : nullptr);
-    }
-  };
-  std::vector<std::thread> pool;
-  const size_t extra = std::min<size_t>(options.threads, chunks) - 1;
-  for (size_t t = 0; t < extra; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  ParallelFor(chunks, static_cast<unsigned>(options.threads), [&](size_t k) {
+    evaluate(k * kEdgesPerChunk, std::min(n, (k + 1) * kEdgesPerChunk), &kept[k],
+             counters != nullptr ? &chunk_counters[k] : nullptr);
+  });
   for (size_t k = 0; k < chunks; ++k) {
     g.edges.insert(g.edges.end(), kept[k].begin(), kept[k].end());
     if (counters != nullptr) counters->Merge(chunk_counters[k]);

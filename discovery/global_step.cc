@@ -1,14 +1,13 @@
 #include "discovery/global_step.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "common/status_macros.h"
+#include "common/thread_pool.h"
 #include "discovery/constraints/app.h"
 #include "discovery/constraints/colocated.h"
 #include "discovery/constraints/shape3d.h"
@@ -16,12 +15,6 @@
 
 namespace lrod::discovery {
 namespace {
-
-float LongestSide(const Candidate& descriptor) {
-  if (descriptor.features.geometry_computed) return descriptor.features.extent[0];
-  CandidateFeatures scratch;
-  return GeometryOf(descriptor, scratch).extent[0];
-}
 
 // The app constraint's bin count in Θglobal's options (its default when not set).
 int AppBins(const nlohmann::json& constraint_options) {
@@ -60,11 +53,6 @@ absl::Status GlobalStepOptions::Validate() const {
   LROD_RETURN_IF_ERROR(csg.Validate());
   LROD_RETURN_IF_ERROR(clustering.Validate());
   return models.Validate();
-}
-
-int GlobalStepOptions::ResolvedThreads() const {
-  if (threads > 0) return threads;
-  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 FeatureOptions GlobalStepOptions::Features() const {
@@ -184,8 +172,8 @@ absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialMod
 
   // Blocking: Θ0 of the object CSG. Sorted by longest side, each model is paired only with the
   // following ones up to the size ratio, and of those only with the ones of similar colour.
-  std::vector<float> longest(n);
-  for (size_t i = 0; i < n; ++i) longest[i] = LongestSide(nodes[i]);
+  std::vector<float> longest(n);  // the nodes' geometry is complete (0 without points)
+  for (size_t i = 0; i < n; ++i) longest[i] = nodes[i].features.extent[0];
   std::vector<uint32_t> by_size(n);
   std::iota(by_size.begin(), by_size.end(), 0u);
   std::stable_sort(by_size.begin(), by_size.end(),
@@ -245,7 +233,7 @@ absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialMod
   blocking.evaluations = blocking.passes + blocking.rejections;
 
   CsgOptions csg = options.csg;
-  csg.threads = options.ResolvedThreads();
+  csg.threads = static_cast<int>(ResolveThreads(static_cast<unsigned>(options.threads)));
   const Csg graph = BuildCsgCascade(nodes, theta0, theta, csg, &result.counters);
   result.csg_edges = graph.num_edges();
   // Partial models that fail Θglobal's node part are dropped, as Algorithm 2 drops nodes.
@@ -292,22 +280,13 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
   GlobalStepResult result;
   result.counters = std::move(clustering.counters);
   result.csg_edges = clustering.csg_edges;
-  const size_t num_clusters = clustering.clusters.size();
-  result.objects.resize(num_clusters);
-  std::atomic<size_t> next{0};
-  auto work = [&] {
-    for (size_t k; (k = next.fetch_add(1)) < num_clusters;) {
-      std::vector<const PartialModel*> members;
-      for (uint32_t i : clustering.clusters[k]) members.push_back(&partial_models[i]);
-      result.objects[k] = BuildObjectModel(members, options);
-      result.objects[k].id = k + 1;
-    }
-  };
-  std::vector<std::thread> pool;
-  const size_t threads = std::min<size_t>(options.ResolvedThreads(), std::max<size_t>(1, num_clusters));
-  for (size_t t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  result.objects.resize(clustering.clusters.size());
+  ParallelFor(clustering.clusters.size(), static_cast<unsigned>(options.threads), [&](size_t k) {
+    std::vector<const PartialModel*> members;
+    for (uint32_t i : clustering.clusters[k]) members.push_back(&partial_models[i]);
+    result.objects[k] = BuildObjectModel(members, options);
+    result.objects[k].id = k + 1;
+  });
   return result;
 }
 

@@ -76,8 +76,6 @@ struct GlobalStepOptions {
   // Threads for the object CSG's edges and for building object models; 0 = every core. The
   // objects are the same for any count. Default 0. Must be >= 0.
   int threads = 0;
-  // `threads`, with 0 resolved to the machine's cores.
-  int ResolvedThreads() const;
 
   // Also refuses an app bin count other than 6 or 10: the step's constraints read cached
   // descriptors (Features()), so that partial models can be clustered without their points.
