@@ -29,8 +29,12 @@ endif()
 # include directories; PCL_INCLUDE_DIRS would drag VTK and Qt onto every compile line.
 # Nothing links pcl_io: Debian's libpcl_io.so loads 67 shared libraries (VTK, OpenNI, boost) at
 # process start; dataset/pcd_format.cc decodes PCD files itself.
+# discovery/point_search.cc builds FLANN's k-d tree itself; FLANN's headers call LZ4 (its
+# index serialization), so the LZ4 that libflann-dev depends on is linked too.
+find_library(LROD_LZ4_LIBRARY NAMES lz4 REQUIRED)
 if(NOT TARGET lrod_pcl)
   add_library(lrod_pcl INTERFACE)
   target_link_libraries(lrod_pcl INTERFACE
-    pcl_common pcl_kdtree pcl_search pcl_features pcl_filters pcl_segmentation pcl_registration)
+    pcl_common pcl_kdtree pcl_search pcl_features pcl_filters pcl_segmentation pcl_registration
+    ${LROD_LZ4_LIBRARY})
 endif()

@@ -10,6 +10,7 @@
 #include <pcl/registration/icp.h>
 
 #include "absl/strings/str_cat.h"
+#include "discovery/point_search.h"
 
 namespace lrod::discovery {
 namespace {
@@ -35,7 +36,12 @@ class Aligner {
   Aligner(const std::vector<Eigen::Vector3f>& fixed, const ModelOptions& options)
       : options_(options), usable_(fixed.size() >= 10) {
     if (!usable_) return;
-    icp_.setInputTarget(Subsampled(fixed, options.icp_max_points * 8));
+    const CloudXyz::Ptr target = Subsampled(fixed, options.icp_max_points * 8);
+    icp_.setInputTarget(target);
+    // Built once here; force_no_recompute keeps PCL from rebuilding it on every align().
+    auto tree = std::make_shared<DirectKdTree>();
+    tree->setInputCloud(target);
+    icp_.setSearchMethodTarget(tree, /*force_no_recompute=*/true);
     icp_.setMaxCorrespondenceDistance(options.icp_max_correspondence);
     icp_.setMaximumIterations(options.icp_max_iterations);
     icp_.setTransformationEpsilon(1e-8);
