@@ -68,25 +68,44 @@ double BoundedChiSquared(const Descriptor& a, const Descriptor& b, double bound)
   return 0.5 * sum;
 }
 
+// Squared Hellinger distances H^2 = Σ(√a-√b)^2 of every descriptor of `a` (rows) to every
+// descriptor of `b` (columns), row-major, with the first nearest column of each row and the
+// first nearest row of each column. One matrix serves both directions of a comparison: (x-y)^2
+// and (y-x)^2 are the same float, so it equals what each direction would compute.
+struct HellingerMatrix {
+  HellingerMatrix(const Prepared& a, const Prepared& b)
+      : rows(a.roots.size()), columns(b.roots.size()), h(rows * columns),
+        row_nearest(rows, 0), column_nearest(columns, 0) {
+    for (size_t i = 0; i < rows; ++i) {
+      float* row = &h[i * columns];
+      for (size_t j = 0; j < columns; ++j) {
+        row[j] = (a.roots[i] - b.roots[j]).square().sum();
+        if (row[j] < row[row_nearest[i]]) row_nearest[i] = j;
+        if (row[j] < h[column_nearest[j] * columns + j]) column_nearest[j] = i;
+      }
+    }
+  }
+  size_t rows, columns;
+  std::vector<float> h;
+  std::vector<size_t> row_nearest, column_nearest;
+};
+
 // Mean over `from` of the chi-squared distance to its nearest descriptor in `to`, exact. Each
 // chi-squared term 0.5 (a-b)^2/(a+b) equals 0.5 (√a-√b)^2 (√a+√b)^2/(a+b), and the last factor
-// lies in [1, 2], so H^2/2 <= chi2 <= H^2 with H^2 = Σ(√a-√b)^2 (squared Hellinger, cheap: no
-// division). The nearest in H^2 gives a first bound; only descriptors with H^2 < 2 x best can
-// beat it, and only those get the chi-squared distance.
-double MeanNearestInDescriptorSpace(const Prepared& from, const Prepared& to) {
-  std::vector<float> hellinger(to.roots.size());
+// lies in [1, 2], so H^2/2 <= chi2 <= H^2 with H^2 from HellingerMatrix (cheap: no division).
+// The nearest in H^2 (nearest[i]) gives a first bound; only descriptors with H^2 < 2 x best can
+// beat it, and only those get the chi-squared distance. hellinger(i, j) is H^2 of from's i and
+// to's j.
+template <typename Hellinger>
+double MeanNearestInDescriptorSpace(const Prepared& from, const Prepared& to,
+                                    const std::vector<size_t>& nearest, Hellinger hellinger) {
   double total = 0.0;
   for (size_t i = 0; i < from.descriptors.size(); ++i) {
-    size_t nearest = 0;
-    for (size_t j = 0; j < to.roots.size(); ++j) {
-      hellinger[j] = (from.roots[i] - to.roots[j]).square().sum();
-      if (hellinger[j] < hellinger[nearest]) nearest = j;
-    }
     const Descriptor& a = *from.descriptors[i];
-    double best = BoundedChiSquared(a, *to.descriptors[nearest], std::numeric_limits<double>::infinity());
+    double best = BoundedChiSquared(a, *to.descriptors[nearest[i]], std::numeric_limits<double>::infinity());
     for (size_t j = 0; j < to.roots.size(); ++j) {
       // The float H^2 carries rounding of ~1e-6; the margin keeps the pruning exact.
-      if (j == nearest || hellinger[j] >= 2.0 * best + 1e-5) continue;
+      if (j == nearest[i] || hellinger(i, j) >= 2.0 * best + 1e-5) continue;
       best = std::min(best, BoundedChiSquared(a, *to.descriptors[j], best));
     }
     total += best;
@@ -169,8 +188,11 @@ double Shape3dConstraint::EdgeProbability(const Candidate& a, const Candidate& b
   const Prepared pb = Prepare(fb, static_cast<size_t>(options_.max_descriptors));
   double forward = 0.0, backward = 0.0;
   if (options_.neighbour == Neighbour::kDescriptor) {
-    forward = MeanNearestInDescriptorSpace(pa, pb);
-    backward = MeanNearestInDescriptorSpace(pb, pa);
+    const HellingerMatrix m(pa, pb);
+    forward = MeanNearestInDescriptorSpace(pa, pb, m.row_nearest,
+                                           [&](size_t i, size_t j) { return m.h[i * m.columns + j]; });
+    backward = MeanNearestInDescriptorSpace(pb, pa, m.column_nearest,
+                                            [&](size_t i, size_t j) { return m.h[j * m.columns + i]; });
   } else {
     // Centres are parallel to descriptors in every set ComputeFpfh makes; a set built otherwise
     // cannot be matched in space.
