@@ -1058,17 +1058,19 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   LROD_RETURN_IF_ERROR(parse_error);
   if (!moved.empty()) LROD_RETURN_IF_ERROR(store_->Write(moved));
   std::sort(partials.begin(), partials.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  // The descriptors' features move into the CSG and are freed with it: held once, not twice.
   LROD_ASSIGN_OR_RETURN(discovery::GlobalClustering clustering,
-                        discovery::ClusterPartialModels(partials, theta, options.global));
+                        discovery::ClusterPartialModelsMovingFeatures(partials, theta, options.global));
   const auto clustered = std::chrono::steady_clock::now();
+  std::map<uint64_t, const discovery::PartialModel*> partial_by_id;
+  for (const auto& p : partials) partial_by_id[p.id] = &p;
   // One object per cluster, its partial models' points read from the store when it is built:
-  // at most one cluster per thread is in memory. Objects land in cluster order whatever thread
-  // built them.
-  discovery::GlobalStepResult global;
-  global.counters = std::move(clustering.counters);
-  global.csg_edges = clustering.csg_edges;
+  // at most one cluster per thread is in memory. Each object is kept only as its record and its
+  // serialized model (object ids are filled in when they are allocated, below). Objects land in
+  // cluster order whatever thread built them.
   const size_t num_clusters = clustering.clusters.size();
-  global.objects.resize(num_clusters);
+  std::vector<v1::ObjectRecord> object_records(num_clusters);
+  std::vector<std::string> object_models(num_clusters);
   std::vector<absl::Status> build_status(num_clusters);
   auto build = [&](size_t k) -> absl::Status {
     std::vector<discovery::PartialModel> members;
@@ -1097,8 +1099,11 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
     }
     std::vector<const discovery::PartialModel*> member_pointers;
     for (const auto& m : members) member_pointers.push_back(&m);
-    global.objects[k] = discovery::BuildObjectModel(member_pointers, options.global);
-    global.objects[k].id = k + 1;
+    const discovery::ObjectModel object = discovery::BuildObjectModel(member_pointers, options.global);
+    object_records[k] = ToObjectRecord(object, /*object_id=*/0, job_id, partial_by_id, stream_of_partial);
+    v1::PointModelData model;
+    wire::ToProto(object.model, &model);
+    object_models[k] = model.SerializeAsString();
     return absl::OkStatus();
   };
   ParallelFor(num_clusters, static_cast<unsigned>(options.global.threads),
@@ -1109,33 +1114,30 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
                std::chrono::duration<double>(std::chrono::steady_clock::now() - clustered).count());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  std::map<uint64_t, const discovery::PartialModel*> partial_by_id;
-  for (const auto& p : partials) partial_by_id[p.id] = &p;
-
   std::lock_guard<std::mutex> lock(mu_);
   JobState& job = jobs_[job_id];
   if (Finished(job.record.state())) return absl::OkStatus();  // cancelled meanwhile
   WriteBatch batch;
   const uint64_t first_object_id = meta_.next_object_id();
-  for (const discovery::ObjectModel& o : global.objects) {
-    const uint64_t object_id = first_object_id + o.id - 1;
-    v1::ObjectRecord obj = ToObjectRecord(o, object_id, job_id, partial_by_id, stream_of_partial);
+  for (size_t k = 0; k < num_clusters; ++k) {
+    const uint64_t object_id = first_object_id + k;
+    v1::ObjectRecord& obj = object_records[k];
+    obj.set_object_id(object_id);
+    obj.mutable_summary()->set_object_id(object_id);
     for (const v1::Sighting& s : obj.sightings()) {
       batch.Put(Table::kSightings, keys::Sighting(s.stream(), s.first_seen(), object_id), s.SerializeAsString());
     }
-    v1::PointModelData model;
-    wire::ToProto(o.model, &model);
-    batch.Put(Table::kObjectModels, keys::Object(object_id), model.SerializeAsString());
+    batch.Put(Table::kObjectModels, keys::Object(object_id), std::move(object_models[k]));  // one copy
     batch.Put(Table::kObjects, keys::Object(object_id), obj.SerializeAsString());
   }
   const v1::CoordinatorMeta meta_before = meta_;
   const v1::JobRecord job_before = job.record;
-  meta_.set_next_object_id(first_object_id + global.objects.size());
+  meta_.set_next_object_id(first_object_id + num_clusters);
   job.record.set_state(v1::JOB_STATE_SUCCEEDED);
-  job.record.set_objects(global.objects.size());
+  job.record.set_objects(num_clusters);
   job.record.set_first_object_id(first_object_id);
   job.record.set_global_seconds(seconds);
-  wire::ToProto(global.counters, job.record.mutable_global_counters());
+  wire::ToProto(clustering.counters, job.record.mutable_global_counters());
   job.record.set_finished_ms(clock_->NowMs());
   PutJobLocked(job, batch);
   PutMetaLocked(batch);
@@ -1146,7 +1148,7 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
     return written;
   }
   spdlog::info("job {}: SUCCEEDED, {} objects from {} partial models (global step {:.2f} s)", job_id,
-               global.objects.size(), partials.size(), seconds);
+               num_clusters, partials.size(), seconds);
   return written;
 }
 

@@ -143,32 +143,37 @@ void CompactPartialModel(PartialModel& p, const FeatureOptions& features) {
   d.colors = {};
 }
 
-absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialModel> partial_models,
-                                                      const BoundExpression& theta,
-                                                      const GlobalStepOptions& options) {
+namespace {
+
+// The CSG node of one partial model: its descriptor's features (completed from its points where
+// some are missing, see below), without the points. Constraints see node indices as ids.
+Candidate NodeOf(const Candidate& d, size_t index) {
+  Candidate node;
+  node.id = index;
+  node.frame_id = d.frame_id;
+  node.sequence_id = d.sequence_id;
+  node.timestamp = d.timestamp;
+  node.frame_kept = d.frame_kept;
+  node.pose = d.pose;
+  node.objectness = d.objectness;
+  return node;
+}
+
+bool HasPoints(const Candidate& d) { return !d.points_world.empty() || !d.points_camera.empty(); }
+
+void CompleteFromPoints(const Candidate& d, const FeatureOptions& features, Candidate& node) {
+  Candidate with_points = d;  // transient: only to fill in what is missing
+  with_points.features = std::move(node.features);
+  ComputeMissingFeatures(with_points, features);
+  node.features = std::move(with_points.features);
+}
+
+// Blocking, the object CSG and its clusters over `nodes` (one per partial model, in order).
+absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
+                                              std::span<const PartialModel> partial_models,
+                                              const BoundExpression& theta, const GlobalStepOptions& options) {
   GlobalClustering result;
-  const size_t n = partial_models.size();
-  const FeatureOptions features = options.Features();
-  // The CSG's nodes: each descriptor's features (completed from its points where some are
-  // missing), without the points. Constraints see node indices as ids.
-  std::vector<Candidate> nodes(n);
-  for (size_t i = 0; i < n; ++i) {
-    const Candidate& d = partial_models[i].descriptor;
-    Candidate& node = nodes[i];
-    node.id = i;
-    node.frame_id = d.frame_id;
-    node.sequence_id = d.sequence_id;
-    node.timestamp = d.timestamp;
-    node.frame_kept = d.frame_kept;
-    node.pose = d.pose;
-    node.objectness = d.objectness;
-    node.features = d.features;
-    if (!d.points_world.empty() || !d.points_camera.empty()) {
-      Candidate with_points = d;  // transient: only to fill in what is missing
-      ComputeMissingFeatures(with_points, features);
-      node.features = std::move(with_points.features);
-    }
-  }
+  const size_t n = nodes.size();
 
   // Blocking: Θ0 of the object CSG. Sorted by longest side, each model is paired only with the
   // following ones up to the size ratio, and of those only with the ones of similar colour.
@@ -246,6 +251,37 @@ absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialMod
     result.clusters.push_back(std::move(cluster));
   }
   return result;
+}
+
+}  // namespace
+
+absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialModel> partial_models,
+                                                      const BoundExpression& theta,
+                                                      const GlobalStepOptions& options) {
+  const FeatureOptions features = options.Features();
+  std::vector<Candidate> nodes(partial_models.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const Candidate& d = partial_models[i].descriptor;
+    nodes[i] = NodeOf(d, i);
+    nodes[i].features = d.features;
+    if (HasPoints(d)) CompleteFromPoints(d, features, nodes[i]);
+  }
+  return ClusterNodes(std::move(nodes), partial_models, theta, options);
+}
+
+absl::StatusOr<GlobalClustering> ClusterPartialModelsMovingFeatures(std::span<PartialModel> partial_models,
+                                                                    const BoundExpression& theta,
+                                                                    const GlobalStepOptions& options) {
+  const FeatureOptions features = options.Features();
+  std::vector<Candidate> nodes(partial_models.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    Candidate& d = partial_models[i].descriptor;
+    nodes[i] = NodeOf(d, i);
+    nodes[i].features = std::move(d.features);
+    d.features = CandidateFeatures{};
+    if (HasPoints(d)) CompleteFromPoints(d, features, nodes[i]);
+  }
+  return ClusterNodes(std::move(nodes), partial_models, theta, options);
 }
 
 ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options) {

@@ -129,6 +129,13 @@ struct GlobalClustering {
 absl::StatusOr<GlobalClustering> ClusterPartialModels(std::span<const PartialModel> partial_models,
                                                       const BoundExpression& theta,
                                                       const GlobalStepOptions& options);
+// ClusterPartialModels without a second copy of the descriptors: each descriptor's features are
+// moved into the CSG's nodes and freed with them, so that afterwards every
+// partial_models[i].descriptor.features is empty (ids, times, candidate ids and points stay).
+// Same clusters and counters. For a caller that holds many descriptors and needs them no more.
+absl::StatusOr<GlobalClustering> ClusterPartialModelsMovingFeatures(std::span<PartialModel> partial_models,
+                                                                    const BoundExpression& theta,
+                                                                    const GlobalStepOptions& options);
 // The object of one cluster: ids, sightings and times of `members`, and their models aligned
 // and merged (MergeModels). `members` must hold their points. The id is left 0.
 ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options);

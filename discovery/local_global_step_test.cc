@@ -243,6 +243,27 @@ TEST(GlobalStep, CompactDescriptorsClusterAsTheFullPartialModels) {
     EXPECT_EQ(from_compact->csg_edges, from_full->csg_edges);
     EXPECT_EQ(from_compact->counters.ToJson(), from_full->counters.ToJson());
 
+    // Moving the features out instead of copying them clusters the same, and leaves the
+    // descriptors' features empty while keeping the ids and candidate ids.
+    std::vector<PartialModel> consumed = compact;
+    auto from_moved = ClusterPartialModelsMovingFeatures(consumed, *theta, global);
+    ASSERT_TRUE(from_moved.ok()) << from_moved.status();
+    EXPECT_EQ(from_moved->clusters, from_full->clusters);
+    EXPECT_EQ(from_moved->csg_edges, from_full->csg_edges);
+    EXPECT_EQ(from_moved->counters.ToJson(), from_full->counters.ToJson());
+    for (size_t i = 0; i < consumed.size(); ++i) {
+      EXPECT_FALSE(consumed[i].descriptor.features.geometry_computed);
+      EXPECT_TRUE(consumed[i].descriptor.features.fpfh_3mm.descriptors.empty());
+      EXPECT_EQ(consumed[i].id, compact[i].id);
+      EXPECT_EQ(consumed[i].candidate_ids, compact[i].candidate_ids);
+    }
+    // With points, the moved-out features are completed from them, as the copying call does.
+    std::vector<PartialModel> consumed_full = full;
+    auto from_moved_full = ClusterPartialModelsMovingFeatures(consumed_full, *theta, global);
+    ASSERT_TRUE(from_moved_full.ok());
+    EXPECT_EQ(from_moved_full->clusters, from_full->clusters);
+    EXPECT_EQ(from_moved_full->counters.ToJson(), from_full->counters.ToJson());
+
     // Objects built cluster by cluster are the one-call step's.
     auto whole = RunGlobalStep(full, *theta, global);
     ASSERT_TRUE(whole.ok());
