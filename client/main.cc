@@ -3,6 +3,9 @@
 #include <cstdio>
 #include <optional>
 
+#include <spdlog/sinks/stdout_color_sinks.h>  // also declares stderr_color_mt
+#include <spdlog/spdlog.h>
+
 #include "client/cli.h"
 #include "common/exit_codes.h"
 
@@ -22,6 +25,8 @@ void OnRun(CLI::App* sub, std::function<CommandResult()> fn) {
 }  // namespace lrod::cli
 
 int main(int argc, char** argv) {
+  // Logs (warnings, and --verbose's events) go to stderr: stdout carries --json's output.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("lrod"));
   CLI::App app{
       "lrod: Lifelong Robotic Object Discovery. Finds the objects in RGB-D video without training,\n"
       "builds a 3D model of each and keeps them in a persistent object database."};

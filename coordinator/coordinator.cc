@@ -1012,6 +1012,7 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
     record = jobs_[job_id].record;
   }
   if (Finished(record.state())) return absl::OkStatus();
+  spdlog::info("job {}: global step begins", job_id);
   nlohmann::json config;
   try {
     config = nlohmann::json::parse(record.config_json());

@@ -55,9 +55,12 @@ TEST(CliRun, SameObjectsWithOneAndTwoThreadsAndEvalReadsThem) {
   EXPECT_EQ(summary["evaluations"]["motion"], summary["candidates"]);
   EXPECT_LE(summary["evaluations"]["app"].get<int>(), summary["evaluations"]["seq"].get<int>());
 
-  const auto r2 = RunCommand(LrodBinary() + " run " + kStream + " --threads 2 --json --data-dir " + two.string() +
-                             " --export " + (two / "export").string());
+  // --verbose logs to stderr: stdout stays one JSON object.
+  const auto r2 = RunCommand(LrodBinary() + " run " + kStream + " --threads 2 --json --verbose --data-dir " +
+                             two.string() + " --export " + (two / "export").string());
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  EXPECT_EQ(nlohmann::json::parse(r2.out)["objects"], summary["objects"]);
+  EXPECT_NE(r2.err.find("global step begins"), std::string::npos) << r2.err;
   EXPECT_EQ(Objects(one), Objects(two));
   // The models themselves and the candidate masks, byte for byte, in what both runs exported.
   for (const auto& o : Objects(one)) {
