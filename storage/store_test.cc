@@ -330,7 +330,10 @@ TEST(RocksStore, LogsStayBoundedWhileOneFamilyIsIdle) {
     ASSERT_TRUE((*store)->Write(batch).ok());
     uintmax_t logs = 0;
     for (const auto& entry : fs::directory_iterator(dir.path() / "db")) {
-      if (entry.path().extension() == ".log") logs += entry.file_size();
+      // RocksDB deletes old logs in the background: one listed may be gone when it is sized.
+      std::error_code gone;
+      const uintmax_t size = entry.path().extension() == ".log" ? entry.file_size(gone) : 0;
+      if (!gone) logs += size;
     }
     largest_logs = std::max(largest_logs, logs);
   }
