@@ -243,6 +243,38 @@ double BoundExpression::EdgeProbability(const Candidate& hi, const Candidate& hj
   });
 }
 
+namespace {
+
+std::optional<double> ReachOf(const Node& n) {
+  switch (n.op) {
+    case Expr::Op::kName:
+      return HasEdgePart(n.kind) ? n.constraint->EdgeReach() : std::nullopt;
+    case Expr::Op::kAnd: {
+      std::optional<double> reach;
+      for (const auto& c : n.children) {
+        const std::optional<double> r = ReachOf(*c);
+        if (r.has_value() && (!reach.has_value() || *r < *reach)) reach = r;
+      }
+      return reach;
+    }
+    case Expr::Op::kOr: {
+      std::optional<double> reach;
+      for (const auto& c : n.children) {
+        const std::optional<double> r = ReachOf(*c);
+        if (!r.has_value()) return std::nullopt;
+        reach = reach.has_value() ? std::max(*reach, *r) : *r;
+      }
+      return reach;
+    }
+    default:
+      return std::nullopt;  // a negation turns 0 into 1
+  }
+}
+
+}  // namespace
+
+std::optional<double> BoundExpression::EdgeReach() const { return ReachOf(*root_); }
+
 std::vector<BoundExpression> BoundExpression::Conjuncts() const {
   std::vector<BoundExpression> out;
   if (root_->op == Expr::Op::kAnd) {

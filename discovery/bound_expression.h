@@ -6,6 +6,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -66,6 +67,11 @@ class BoundExpression {
   double EdgeProbability(const Candidate& hi, const Candidate& hj, double p_min,
                          ConstraintCounters* counters) const;
 
+  // A distance beyond which (boxes of world-frame points further apart along some axis) the
+  // edge probability is 0, from the constraints' EdgeReach: a conjunction has the smallest
+  // reach of its conjuncts that have one (one conjunct at 0 makes the product 0), a
+  // disjunction the largest when every disjunct has one; a negation has none.
+  std::optional<double> EdgeReach() const;
   // The top-level conjuncts, each bound to the same constraint instances.
   std::vector<BoundExpression> Conjuncts() const;
 

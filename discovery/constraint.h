@@ -3,6 +3,7 @@
 // (node part) or a pair of candidates (edge part), answered with the probability p of "yes".
 // A constraint that has no node (edge) part answers p = 1 there.
 
+#include <optional>
 #include <string_view>
 
 #include "discovery/candidate.h"
@@ -23,6 +24,11 @@ class Constraint {
   virtual double NodeProbability(const Candidate& h) const;
   // P(Θe(hi, hj) = 1). Called only when kind() has an edge part. Must be symmetric and thread-safe.
   virtual double EdgeProbability(const Candidate& hi, const Candidate& hj) const;
+  // A distance r, metres, such that the edge part is 0 for every pair whose world-frame point
+  // boxes are further apart than r along some axis (Θstatic: nothing overlaps that far apart);
+  // none when there is no such bound (the default). The global step's blocking uses it to
+  // never pair what cannot pass.
+  virtual std::optional<double> EdgeReach() const { return std::nullopt; }
 };
 
 }  // namespace lrod::discovery

@@ -168,6 +168,34 @@ void CompleteFromPoints(const Candidate& d, const FeatureOptions& features, Cand
   node.features = std::move(with_points.features);
 }
 
+// The pairs (a < b) of nodes with points whose world-frame boxes lie within `margin` of each
+// other along every axis: a sweep over the boxes, grown by half the margin each, sorted by x.
+std::vector<std::pair<uint32_t, uint32_t>> PairsWithinBoxMargin(const std::vector<Candidate>& nodes, double margin) {
+  const size_t n = nodes.size();
+  const Eigen::Vector3f half = Eigen::Vector3f::Constant(static_cast<float>(0.5 * margin));
+  std::vector<Eigen::Vector3f> lo(n), hi(n);
+  for (size_t i = 0; i < n; ++i) {
+    lo[i] = nodes[i].features.bounds_lo - half;
+    hi[i] = nodes[i].features.bounds_hi + half;
+  }
+  auto has_points = [&](uint32_t i) { return nodes[i].features.num_points > 0; };
+  std::vector<uint32_t> by_x(n);
+  std::iota(by_x.begin(), by_x.end(), 0u);
+  std::stable_sort(by_x.begin(), by_x.end(), [&](uint32_t a, uint32_t b) { return lo[a].x() < lo[b].x(); });
+  std::vector<std::pair<uint32_t, uint32_t>> pairs;
+  for (size_t x = 0; x < n; ++x) {
+    const uint32_t a = by_x[x];
+    if (!has_points(a)) continue;
+    for (size_t y = x + 1; y < n && lo[by_x[y]].x() <= hi[a].x(); ++y) {
+      const uint32_t b = by_x[y];
+      if (!has_points(b)) continue;
+      if ((lo[a].array() > hi[b].array()).any() || (lo[b].array() > hi[a].array()).any()) continue;
+      pairs.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  }
+  return pairs;
+}
+
 // Blocking, the object CSG and its clusters over `nodes` (one per partial model, in order).
 absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
                                               std::span<const PartialModel> partial_models,
@@ -175,55 +203,67 @@ absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
   GlobalClustering result;
   const size_t n = nodes.size();
 
-  // Blocking: Θ0 of the object CSG. Sorted by longest side, each model is paired only with the
-  // following ones up to the size ratio, and of those only with the ones of similar colour.
+  // Blocking: Θ0 of the object CSG. Two models are paired when alike (longest sides within the
+  // size ratio, mean colours within the colour distance) or near (boxes within
+  // blocking_near_distance).
   std::vector<float> longest(n);  // the nodes' geometry is complete (0 without points)
   for (size_t i = 0; i < n; ++i) longest[i] = nodes[i].features.extent[0];
-  std::vector<uint32_t> by_size(n);
-  std::iota(by_size.begin(), by_size.end(), 0u);
-  std::stable_sort(by_size.begin(), by_size.end(),
-                   [&](uint32_t a, uint32_t b) { return longest[a] < longest[b]; });
+  auto alike = [&](uint32_t a, uint32_t b) {
+    return std::max(longest[a], longest[b]) <= std::min(longest[a], longest[b]) * options.blocking_max_size_ratio &&
+           (nodes[a].features.mean_lab - nodes[b].features.mean_lab).norm() <= options.blocking_max_color_distance;
+  };
+  // Boxes grown by half the margin each intersect: as PairsWithinBoxMargin decides it.
+  auto boxes_within = [&](uint32_t a, uint32_t b, double margin) {
+    const Eigen::Vector3f half = Eigen::Vector3f::Constant(static_cast<float>(0.5 * margin));
+    const CandidateFeatures& fa = nodes[a].features;
+    const CandidateFeatures& fb = nodes[b].features;
+    return !(((fa.bounds_lo - half).array() > (fb.bounds_hi + half).array()).any() ||
+             ((fb.bounds_lo - half).array() > (fa.bounds_hi + half).array()).any());
+  };
   Csg theta0;
   theta0.num_candidates = n;
   theta0.nodes.resize(n);
   std::iota(theta0.nodes.begin(), theta0.nodes.end(), 0u);
   theta0.node_weights.assign(n, 1.0);
   ConstraintCounter& blocking = result.counters.edge["blocking"];
-  for (size_t x = 0; x < n; ++x) {
-    const uint32_t a = by_size[x];
-    for (size_t y = x + 1; y < n; ++y) {
-      const uint32_t b = by_size[y];
-      if (longest[b] > longest[a] * options.blocking_max_size_ratio) break;
+  const std::optional<double> reach = theta.EdgeReach();
+  if (reach.has_value()) {
+    // Θglobal is 0 for every pair further apart than its reach (Θstatic: nothing overlaps), so
+    // only the pairs within reach are looked at: they grow with the crowding of a place and
+    // the revisits of it, not with the square of the number of partial models. Same graph as
+    // looking at every pair.
+    // 0.1 mm of slack: float rounding of the boxes must not drop a pair that could pass.
+    for (const auto& [a, b] : PairsWithinBoxMargin(nodes, *reach + 1e-4)) {
       ++blocking.evaluations;
-      if ((nodes[a].features.mean_lab - nodes[b].features.mean_lab).norm() >
-          options.blocking_max_color_distance) {
+      if (alike(a, b) || (options.blocking_near_distance >= 0.0 && boxes_within(a, b, options.blocking_near_distance))) {
+        theta0.edges.push_back({a, b, 1.0});
+      } else {
         ++blocking.rejections;
-        continue;
       }
-      ++blocking.passes;
-      theta0.edges.push_back({std::min(a, b), std::max(a, b), 1.0});
     }
-  }
-  if (options.blocking_near_distance >= 0.0) {
-    // Boxes grown by half the margin each intersect when the grown-by-margin ones would touch.
-    const Eigen::Vector3f half = Eigen::Vector3f::Constant(static_cast<float>(0.5 * options.blocking_near_distance));
-    std::vector<Eigen::Vector3f> lo(n), hi(n);
-    for (size_t i = 0; i < n; ++i) {
-      lo[i] = nodes[i].features.bounds_lo - half;
-      hi[i] = nodes[i].features.bounds_hi + half;
-    }
-    auto has_points = [&](uint32_t i) { return nodes[i].features.num_points > 0; };
-    std::vector<uint32_t> by_x(n);
-    std::iota(by_x.begin(), by_x.end(), 0u);
-    std::stable_sort(by_x.begin(), by_x.end(), [&](uint32_t a, uint32_t b) { return lo[a].x() < lo[b].x(); });
+  } else {
+    // Sorted by longest side, each model is paired only with the following ones up to the
+    // size ratio, and of those only with the ones of similar colour.
+    std::vector<uint32_t> by_size(n);
+    std::iota(by_size.begin(), by_size.end(), 0u);
+    std::stable_sort(by_size.begin(), by_size.end(),
+                     [&](uint32_t a, uint32_t b) { return longest[a] < longest[b]; });
     for (size_t x = 0; x < n; ++x) {
-      const uint32_t a = by_x[x];
-      if (!has_points(a)) continue;
-      for (size_t y = x + 1; y < n && lo[by_x[y]].x() <= hi[a].x(); ++y) {
-        const uint32_t b = by_x[y];
-        if (!has_points(b)) continue;
-        if ((lo[a].array() > hi[b].array()).any() || (lo[b].array() > hi[a].array()).any()) continue;
+      const uint32_t a = by_size[x];
+      for (size_t y = x + 1; y < n; ++y) {
+        const uint32_t b = by_size[y];
+        if (longest[b] > longest[a] * options.blocking_max_size_ratio) break;
+        ++blocking.evaluations;
+        if (!alike(a, b)) {
+          ++blocking.rejections;
+          continue;
+        }
         theta0.edges.push_back({std::min(a, b), std::max(a, b), 1.0});
+      }
+    }
+    if (options.blocking_near_distance >= 0.0) {
+      for (const auto& [a, b] : PairsWithinBoxMargin(nodes, options.blocking_near_distance)) {
+        theta0.edges.push_back({a, b, 1.0});
       }
     }
   }

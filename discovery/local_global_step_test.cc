@@ -117,10 +117,18 @@ TEST(GlobalStep, SameObjectsFromTwoVisitsBecomeOneObjectEach) {
   // The red box is 20 cm long and the blue one 25 cm: red's centroid is near x = 0.01.
   EXPECT_NEAR(result->objects[0].centroid.x(), 0.01f, 0.03f);
   EXPECT_NEAR(result->objects[0].size.x(), 0.2f, 0.03f);
-  // Blocking: 4 models sorted by size; the red pair and the blue pair are compared, and the
-  // red-blue pairs within the size ratio are rejected on colour.
-  EXPECT_GT(result->counters.edge["blocking"].rejections, 0u);
+  // Blocking: Θstatic's reach (4 cm) leaves only the red pair and the blue pair to look at.
+  EXPECT_EQ(result->counters.edge["blocking"].evaluations, 2u);
   EXPECT_EQ(result->counters.edge["blocking"].passes, 2u);
+  // Without static there is no reach: the 4 models sorted by size are compared, and the
+  // red-blue pairs within the size ratio are rejected on colour.
+  global.expression = "size & shape & app & shape3d";
+  auto no_static = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(), global.constraint_options);
+  ASSERT_TRUE(no_static.ok());
+  auto appearance = RunGlobalStep(partials, *no_static, global);
+  ASSERT_TRUE(appearance.ok());
+  EXPECT_GT(appearance->counters.edge["blocking"].rejections, 0u);
+  EXPECT_EQ(appearance->counters.edge["blocking"].passes, 2u);
 }
 
 // One red box seen in `frames` frames of one sequence at `centre`.
@@ -167,6 +175,49 @@ TEST(GlobalStep, LookAlikesInDifferentPlacesStayApart) {
   auto appearance_only = GlobalOver(sequences, global);
   ASSERT_TRUE(appearance_only.ok()) << appearance_only.status();
   EXPECT_EQ(appearance_only->objects.size(), 1u);
+}
+
+TEST(GlobalStep, BlockingLooksOnlyWithinStaticsReachAndFindsTheSameObjects) {
+  // Twins a metre apart, each seen on two visits: alike in size and colour, so size and colour
+  // blocking pairs every twin with every other; Θstatic rejects the far pairs, so a Θglobal
+  // that requires it never looks at them. !!static is static without a reach (a negation has
+  // none): every alike pair is looked at, and the objects must be the same.
+  const Eigen::Vector3f size(0.2f, 0.12f, 0.15f);
+  const std::vector<std::vector<Candidate>> sequences = {
+      OneBoxSequence(1, 3, {0, 0, 0.8f}, size), OneBoxSequence(2, 3, {1.0f, 0, 0.8f}, size),
+      OneBoxSequence(3, 3, {0.01f, 0, 0.8f}, size), OneBoxSequence(4, 3, {1.01f, 0, 0.8f}, size)};
+  GlobalStepOptions global;
+  auto theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(), global.constraint_options);
+  ASSERT_TRUE(theta.ok());
+  ASSERT_TRUE(theta->EdgeReach().has_value());
+  EXPECT_NEAR(*theta->EdgeReach(), 0.04, 1e-9);  // (1 cell of tolerance + 1) x 2 cm
+  auto within_reach = GlobalOver(sequences, global);
+  global.expression = "objectness & !!static & size & shape & app & shape3d";
+  auto every_pair = GlobalOver(sequences, global);
+  ASSERT_TRUE(within_reach.ok() && every_pair.ok());
+  ASSERT_EQ(within_reach->objects.size(), 2u);
+  ASSERT_EQ(every_pair->objects.size(), within_reach->objects.size());
+  for (size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(within_reach->objects[k].partial_model_ids, every_pair->objects[k].partial_model_ids);
+  }
+  EXPECT_EQ(within_reach->csg_edges, every_pair->csg_edges);
+  EXPECT_EQ(within_reach->counters.edge["blocking"].evaluations, 2u);  // each twin's two visits
+  EXPECT_EQ(every_pair->counters.edge["blocking"].passes, 6u);        // all four alike
+}
+
+TEST(BoundExpression, EdgeReachOfConjunctionsDisjunctionsAndNegations) {
+  auto reach = [](const std::string& text) {
+    auto e = BoundExpression::Parse(text, ConstraintRegistry::Builtin(),
+                                    {{"static", {{"voxel_size", 0.02}, {"tolerance_voxels", 1}}}});
+    EXPECT_TRUE(e.ok()) << text;
+    return e->EdgeReach();
+  };
+  EXPECT_NEAR(*reach("static & app"), 0.04, 1e-9);
+  EXPECT_NEAR(*reach("static | static"), 0.04, 1e-9);
+  EXPECT_FALSE(reach("static | app").has_value());  // app alone can pass a far pair
+  EXPECT_FALSE(reach("!static").has_value());
+  EXPECT_FALSE(reach("app & shape3d").has_value());
+  EXPECT_FALSE(reach("objectness").has_value());
 }
 
 TEST(GlobalStep, BlockingPairsModelsAtOnePlaceWhateverTheirSize) {

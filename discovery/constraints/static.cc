@@ -78,6 +78,10 @@ double StaticConstraint::Overlap(const Candidate& a, const Candidate& b) const {
   return static_cast<double>(near) / static_cast<double>(smaller);
 }
 
+std::optional<double> StaticConstraint::EdgeReach() const {
+  return (options_.tolerance_voxels + 1) * static_cast<double>(options_.voxel_size);
+}
+
 double StaticConstraint::EdgeProbability(const Candidate& a, const Candidate& b) const {
   const double s = Overlap(a, b);
   return s > options_.min_overlap ? s : 0.0;

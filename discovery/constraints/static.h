@@ -43,6 +43,9 @@ class StaticConstraint : public Constraint {
   explicit StaticConstraint(const Options& options) : options_(options) {}
   ConstraintKind kind() const override { return kKind; }
   double EdgeProbability(const Candidate& a, const Candidate& b) const override;
+  // (tolerance_voxels + 1) voxels: two points in cells at most tolerance_voxels apart along
+  // each axis lie less than that apart.
+  std::optional<double> EdgeReach() const override;
   // s before min_overlap.
   double Overlap(const Candidate& a, const Candidate& b) const;
 
