@@ -10,6 +10,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
 #include "common/status_macros.h"
+#include "discovery/disjoint_sets.h"
 
 namespace lrod::discovery {
 namespace {
@@ -210,28 +211,6 @@ absl::StatusOr<Detection> DetectCommunities(const LocalGraph& local,
 }
 
 // Union-find over positions in the sorted node list.
-class DisjointSets {
- public:
-  explicit DisjointSets(size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
-  uint32_t Find(uint32_t x) {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  // The smaller root wins, so a root is its set's smallest position.
-  void Union(uint32_t a, uint32_t b) {
-    a = Find(a);
-    b = Find(b);
-    if (a == b) return;
-    if (a < b) std::swap(a, b);
-    parent_[a] = b;
-  }
-
- private:
-  std::vector<uint32_t> parent_;
-};
 
 }  // namespace
 

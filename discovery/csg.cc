@@ -6,6 +6,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/thread_pool.h"
+#include "discovery/disjoint_sets.h"
 
 namespace lrod::discovery {
 namespace {
@@ -199,9 +200,49 @@ Csg BuildCsgCascade(std::span<const Candidate> candidates, const Csg& theta0,
       if (EdgeSurvives(cascade, candidates[e.a], candidates[e.b], &w, options, c)) kept->push_back({e.a, e.b, w});
     }
   };
+  const size_t n = theta0.edges.size();
+  if (options.skip_connected) {
+    // Union-find over the kept edges; a chunk's edges are filtered against the earlier chunks'
+    // unions, evaluated (in parallel pieces), then joined in order.
+    DisjointSets connected(theta0.num_candidates);
+    constexpr size_t kEdgesPerRound = 256, kEdgesPerPiece = 32;
+    std::vector<size_t> pending;
+    for (size_t begin = 0; begin < n; begin += kEdgesPerRound) {
+      pending.clear();
+      for (size_t k = begin; k < std::min(n, begin + kEdgesPerRound); ++k) {
+        const CsgEdge& e = theta0.edges[k];
+        if (alive[e.a] && alive[e.b] && connected.Find(e.a) != connected.Find(e.b)) pending.push_back(k);
+      }
+      std::vector<double> weight(pending.size(), -1.0);  // < 0: rejected
+      const size_t pieces = (pending.size() + kEdgesPerPiece - 1) / kEdgesPerPiece;
+      std::vector<ConstraintCounters> piece_counters(counters != nullptr ? pieces : 0);
+      auto run_piece = [&](size_t piece) {
+        ConstraintCounters* c = counters != nullptr ? &piece_counters[piece] : nullptr;
+        for (size_t i = piece * kEdgesPerPiece; i < std::min(pending.size(), (piece + 1) * kEdgesPerPiece); ++i) {
+          const CsgEdge& e = theta0.edges[pending[i]];
+          double w = e.weight;
+          if (EdgeSurvives(cascade, candidates[e.a], candidates[e.b], &w, options, c)) weight[i] = w;
+        }
+      };
+      if (options.threads <= 1 || pieces <= 1) {
+        for (size_t piece = 0; piece < pieces; ++piece) run_piece(piece);
+      } else {
+        ParallelFor(pieces, static_cast<unsigned>(options.threads), run_piece);
+      }
+      for (size_t i = 0; i < pending.size(); ++i) {
+        if (weight[i] < 0.0) continue;
+        const CsgEdge& e = theta0.edges[pending[i]];
+        g.edges.push_back({e.a, e.b, weight[i]});
+        connected.Union(e.a, e.b);
+      }
+      if (counters != nullptr) {
+        for (const ConstraintCounters& c : piece_counters) counters->Merge(c);
+      }
+    }
+    return g;
+  }
   // Small graphs are not worth a thread.
   constexpr size_t kEdgesPerChunk = 512;
-  const size_t n = theta0.edges.size();
   if (options.threads <= 1 || n <= kEdgesPerChunk) {
     evaluate(0, n, &g.edges, counters);
     return g;

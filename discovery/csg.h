@@ -51,6 +51,15 @@ struct CsgOptions {
   // result.
   int threads = 1;
 
+  // Skip an edge of Θ0 whose ends are already connected by edges kept before it: the graph then
+  // has the same connected components (and nodes) as the full one, but only the edges that
+  // joined something, and the constraints are not evaluated on the skipped pairs. Θ0's edges
+  // are taken in order, in chunks of a fixed size (an edge is skipped when its ends are
+  // connected by the earlier chunks), so the result does not depend on `threads`. Only for
+  // connected-components clustering (the global step sets it for its "components" method).
+  // Default false. Not part of the JSON form.
+  bool skip_connected = false;
+
   absl::Status Validate() const;
 };
 void to_json(nlohmann::json& j, const CsgOptions& o);

@@ -2,9 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "discovery/constraints/sequencing.h"
+#include "discovery/disjoint_sets.h"
 #include "discovery/testing/fake_constraints.h"
 
 namespace lrod::discovery {
@@ -204,6 +206,47 @@ TEST(Algorithm2, ThreadsGiveTheSameGraphAndCounters) {
   CsgOptions bad;
   bad.threads = 0;
   EXPECT_EQ(bad.Validate().message(), "csg.threads must be >= 1, got 0");
+}
+
+// The components of a graph, as each node's smallest fellow member.
+std::vector<uint32_t> ComponentRoots(const Csg& g) {
+  DisjointSets sets(g.num_candidates);
+  for (const CsgEdge& e : g.edges) sets.Union(e.a, e.b);
+  std::vector<uint32_t> roots;
+  for (uint32_t i : g.nodes) roots.push_back(sets.Find(i));
+  return roots;
+}
+
+TEST(Algorithm2, SkippingConnectedPairsKeepsTheComponentsWithFewerEvaluations) {
+  std::mt19937 rng(11);
+  ConstraintRegistry r;
+  RegisterRandomConstraints(r, rng, 3);
+  auto theta = BoundExpression::Parse("f0 & f1 & f2", r);
+  ASSERT_TRUE(theta.ok()) << theta.status();
+  const auto candidates = MakeCandidates(120);
+  const Csg theta0 = Csg::Complete(candidates.size());
+  ConstraintCounters full_counters;
+  const Csg full = BuildCsgCascade(candidates, theta0, *theta, CsgOptions{}, &full_counters);
+  CsgOptions skip;
+  skip.skip_connected = true;
+  ConstraintCounters skip_counters;
+  const Csg skipped = BuildCsgCascade(candidates, theta0, *theta, skip, &skip_counters);
+  EXPECT_EQ(skipped.nodes, full.nodes);
+  EXPECT_EQ(ComponentRoots(skipped), ComponentRoots(full));
+  EXPECT_LT(skipped.num_edges(), full.num_edges());
+  // Every kept edge is one of the full graph's, with its weight.
+  for (const CsgEdge& e : skipped.edges) {
+    EXPECT_TRUE(std::find(full.edges.begin(), full.edges.end(), e) != full.edges.end()) << e.a << "-" << e.b;
+  }
+  EXPECT_LT(skip_counters.edge.begin()->second.evaluations, full_counters.edge.begin()->second.evaluations);
+  // The same graph and counters for any number of threads.
+  for (int threads : {2, 3}) {
+    skip.threads = threads;
+    ConstraintCounters counters;
+    const Csg many = BuildCsgCascade(candidates, theta0, *theta, skip, &counters);
+    ExpectSameGraph(skipped, many, "threads " + std::to_string(threads));
+    EXPECT_EQ(counters.ToJson(), skip_counters.ToJson()) << threads;
+  }
 }
 
 TEST(Algorithm2Property, CompoundConjunctsGiveAlgorithm1Graph) {

@@ -279,6 +279,9 @@ absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
 
   CsgOptions csg = options.csg;
   csg.threads = static_cast<int>(ResolveThreads(static_cast<unsigned>(options.threads)));
+  // Components need only the edges that join something: the revisits of one place (whose pairs
+  // grow with the square of the visits) are compared until they are connected, not pairwise.
+  csg.skip_connected = options.clustering.method == "components";
   const Csg graph = BuildCsgCascade(nodes, theta0, theta, csg, &result.counters);
   result.csg_edges = graph.num_edges();
   // Partial models that fail Θglobal's node part are dropped, as Algorithm 2 drops nodes.
