@@ -8,6 +8,7 @@
 
 #include "client/cli.h"
 #include "common/exit_codes.h"
+#include "discovery/models.h"
 
 #ifndef LROD_VERSION
 #define LROD_VERSION "unknown"
@@ -25,6 +26,7 @@ void OnRun(CLI::App* sub, std::function<CommandResult()> fn) {
 }  // namespace lrod::cli
 
 int main(int argc, char** argv) {
+  lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   // Logs (warnings, and --verbose's events) go to stderr: stdout carries --json's output.
   spdlog::set_default_logger(spdlog::stderr_color_mt("lrod"));
   CLI::App app{

@@ -13,8 +13,10 @@
 #include "coordinator/coordinator.h"
 #include "coordinator/service.h"
 #include "coordinator/store_layout.h"
+#include "discovery/models.h"
 
 int main(int argc, char** argv) {
+  lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   CLI::App app{
       "lrod-coordinator: the lrod service's coordinator. Stores ingested streams in RocksDB under\n"
       "--data-dir, cuts them into sequences, leases one task per sequence to lrod-worker processes,\n"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <optional>
 
+#include <pcl/console/print.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
@@ -246,6 +247,8 @@ PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOpti
   }
   return out;
 }
+
+void SilencePclConsole() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }
 
 Candidate ModelAsCandidate(const PointModel& model, uint64_t id) {
   Candidate c;

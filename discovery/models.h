@@ -63,6 +63,12 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
 // largest: centroids first, then ICP; merges them on the voxel grid and removes outliers.
 PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOptions& options);
 
+// PCL prints ICP runs that paired too few points as errors on stderr ("Not enough
+// correspondences found"); MergeCandidates and MergeModels handle them (the odometry or centroid
+// placement is kept). Processes that build models call this once, so that users do not see
+// them. It sets PCL's process-wide console level.
+void SilencePclConsole();
+
 // A candidate-shaped view of a model, so that the global step's constraints (size, shape, app,
 // shape3d) can compare models: points_world and colors set (no camera-frame points: a model
 // has no single camera), everything else default.

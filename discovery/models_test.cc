@@ -104,6 +104,24 @@ TEST(MergeCandidates, ImplausibleCorrectionKeepsOdometry) {
   EXPECT_GT(max_x, 0.5f);
 }
 
+TEST(SilencePclConsole, IcpThatPairsTooFewPointsPrintsNothing) {
+  // Half a metre apart: ICP pairs no points within 2 cm, and PCL reports it as an error.
+  const auto surface = BoxSurface({0, 0, 1}, {0.1f, 0.1f, 0.1f}, 0.004f);
+  std::vector<Eigen::Vector3f> far;
+  for (const auto& p : surface) far.push_back(p + Eigen::Vector3f(0.5f, 0, 0));
+  const Candidate a = MakeCandidate(surface, {1, 2, 3});
+  const Candidate b = MakeCandidate(far, {1, 2, 3});
+  const Candidate* members[] = {&a, &b};
+  ::testing::internal::CaptureStderr();
+  MergeCandidates(members, ModelOptions{});
+  const std::string loud = ::testing::internal::GetCapturedStderr();
+  ASSERT_NE(loud.find("correspondences"), std::string::npos) << loud;  // the premise
+  SilencePclConsole();
+  ::testing::internal::CaptureStderr();
+  MergeCandidates(members, ModelOptions{});
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+}
+
 TEST(MergeModels, AlignsPartialModelsOfDifferentVisits) {
   const auto surface = BoxSurface({1, 2, 0.8f}, {0.15f, 0.1f, 0.2f}, 0.003f);
   PointModel first;

@@ -9,10 +9,12 @@
 
 #include "common/exit_codes.h"
 #include "common/signals.h"
+#include "discovery/models.h"
 #include "proto/grpc_util.h"
 #include "worker/worker.h"
 
 int main(int argc, char** argv) {
+  lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   CLI::App app{
       "lrod-worker: processes the sequences of lrod jobs. Registers with the coordinator, leases a\n"
       "task, streams its frames, finds candidates, builds the local similarity graph and partial\n"
