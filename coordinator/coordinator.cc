@@ -1123,8 +1123,7 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   for (size_t k = 0; k < num_clusters; ++k) {
     const uint64_t object_id = first_object_id + k;
     v1::ObjectRecord& obj = object_records[k];
-    obj.set_object_id(object_id);
-    obj.mutable_summary()->set_object_id(object_id);
+    AssignObjectId(object_id, obj);
     for (const v1::Sighting& s : obj.sightings()) {
       batch.Put(Table::kSightings, keys::Sighting(s.stream(), s.first_seen(), object_id), s.SerializeAsString());
     }

@@ -39,17 +39,21 @@ discovery::MotionSequencer::State FromProto(const v1::SequencerState& state) {
   return s;
 }
 
+void AssignObjectId(uint64_t object_id, v1::ObjectRecord& record) {
+  record.set_object_id(object_id);
+  record.mutable_summary()->set_object_id(object_id);
+}
+
 v1::ObjectRecord ToObjectRecord(const discovery::ObjectModel& object, uint64_t object_id, uint64_t job_id,
                                 const std::map<uint64_t, const discovery::PartialModel*>& partial_by_id,
                                 const std::map<uint64_t, std::string>& stream_of_partial) {
   v1::ObjectRecord r;
-  r.set_object_id(object_id);
   r.set_job_id(job_id);
   for (uint64_t id : object.partial_model_ids) r.add_partial_model_ids(id);
   for (uint64_t id : object.candidate_ids) r.add_candidate_ids(id);
 
+  AssignObjectId(object_id, r);
   v1::ObjectSummary& s = *r.mutable_summary();
-  s.set_object_id(object_id);
   s.set_job_id(job_id);
   for (int i = 0; i < 3; ++i) s.add_centroid(object.centroid[i]);
   for (int i = 0; i < 3; ++i) s.add_size(object.size[i]);

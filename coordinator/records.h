@@ -73,5 +73,8 @@ discovery::MotionSequencer::State FromProto(const v1::SequencerState& state);
 v1::ObjectRecord ToObjectRecord(const discovery::ObjectModel& object, uint64_t object_id, uint64_t job_id,
                                 const std::map<uint64_t, const discovery::PartialModel*>& partial_by_id,
                                 const std::map<uint64_t, std::string>& stream_of_partial);
+// Sets the object id everywhere the record carries it (the record and its summary), for a
+// record built before its id was allocated.
+void AssignObjectId(uint64_t object_id, v1::ObjectRecord& record);
 
 }  // namespace lrod::coordinator

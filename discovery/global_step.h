@@ -120,6 +120,8 @@ struct GlobalClustering {
   // becomes object k + 1.
   std::vector<std::vector<uint32_t>> clusters;
   ConstraintCounters counters;  // includes "blocking"
+  // Edges of the object CSG. With "components" clustering, only the pairs compared before
+  // their ends were connected (CsgOptions::skip_connected), not every pair that would pass.
   size_t csg_edges = 0;
 };
 // The object CSG and its clusters. Reads the partial models' descriptor features and ids, never
