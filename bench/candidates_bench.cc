@@ -18,6 +18,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "discovery/candidate_generator.h"
+#include "discovery/constraints/shape3d.h"
+#include "discovery/features.h"
 
 namespace lrod::discovery {
 namespace {
@@ -139,6 +141,41 @@ void BM_DepthSegmentsKitchen(benchmark::State& state) {
   RunGenerator(state, "depth_segments", StepOptions(state), KitchenFrames(), KitchenIntrinsics());
 }
 BENCHMARK(BM_DepthSegmentsKitchen)->Arg(4)->ArgName("step")->Unit(benchmark::kMillisecond);
+
+// Θ3D on real candidates: every pair of the 7-Scenes kitchen frames' candidates (1 cm FPFH, the
+// local step's descriptors, at most 128 a side). The reported time is per pair.
+void BM_Shape3dKitchenPairs(benchmark::State& state) {
+  static const std::vector<Candidate> candidates = [] {
+    std::vector<Candidate> out;
+    auto generator = CandidateGeneratorRegistry::Builtin().Create("planes", nlohmann::json::object());
+    if (!generator.ok()) return out;
+    const std::vector<Frame>& frames = KitchenFrames();
+    for (size_t i = 0; i < frames.size(); ++i) {
+      auto result = (*generator)->Generate(frames[i], KitchenIntrinsics(), {i, 0, true});
+      if (!result.ok()) continue;
+      for (Candidate& c : *result) {
+        ComputeFeatures(c, FeatureOptions::Local());
+        out.push_back(std::move(c));
+      }
+    }
+    return out;
+  }();
+  if (candidates.size() < 2) {
+    state.SkipWithError("no candidates: frames not found under ../shared/data/real");
+    return;
+  }
+  auto shape3d = Shape3dConstraint::Create({});
+  size_t i = 0, j = 1;
+  double sum = 0.0;
+  for (auto _ : state) {
+    sum += (*shape3d)->EdgeProbability(candidates[i], candidates[j]);
+    if (++j == candidates.size()) j = ++i + 1;
+    if (j >= candidates.size()) i = 0, j = 1;
+  }
+  benchmark::DoNotOptimize(sum);
+  state.counters["candidates"] = benchmark::Counter(static_cast<double>(candidates.size()));
+}
+BENCHMARK(BM_Shape3dKitchenPairs)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace lrod::discovery

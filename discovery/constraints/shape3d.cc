@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 
@@ -25,12 +26,16 @@ const FpfhSet& FpfhOf(const Candidate& c, float voxel_size, FpfhSet& scratch) {
 }
 
 // The descriptors one side of a comparison uses: at most `max` of them, evenly spread over the
-// set's (spatially sorted) order, with their square roots for the Hellinger bound below, padded
-// to 36 floats for SIMD.
+// set's (spatially sorted) order. Alongside, each descriptor padded to 36 floats (SIMD) and its
+// bins' square roots as a row of `roots`, with their squared norm, for the Hellinger bound below.
+using Padded = Eigen::Array<float, 36, 1>;
+using RootRows = Eigen::Matrix<float, Eigen::Dynamic, 36, Eigen::RowMajor>;
 struct Prepared {
   std::vector<const Descriptor*> descriptors;
   std::vector<Eigen::Vector3f> centres;  // empty when the set has no centres
-  std::vector<Eigen::Array<float, 36, 1>> roots;
+  std::vector<Padded, Eigen::aligned_allocator<Padded>> padded;
+  RootRows roots;
+  Eigen::VectorXf root_norms;  // squared norm of each row of roots
 };
 
 Prepared Prepare(const FpfhSet& set, size_t max) {
@@ -39,76 +44,129 @@ Prepared Prepare(const FpfhSet& set, size_t max) {
   const bool with_centres = set.centres.size() == n;
   Prepared p;
   p.descriptors.reserve(take);
-  p.roots.reserve(take);
+  p.padded.reserve(take);
+  p.roots.setZero(static_cast<Eigen::Index>(take), 36);
   for (size_t k = 0; k < take; ++k) {
     const size_t i = take == n ? k : k * n / take;
     const Descriptor& d = set.descriptors[i];
     p.descriptors.push_back(&d);
     if (with_centres) p.centres.push_back(set.centres[i]);
-    Eigen::Array<float, 36, 1> root = Eigen::Array<float, 36, 1>::Zero();
-    for (int b = 0; b < 33; ++b) root[b] = std::sqrt(std::max(d[b], 0.0f));
-    p.roots.push_back(root);
+    Padded padded = Padded::Zero();
+    for (int b = 0; b < 33; ++b) {
+      padded[b] = d[b];
+      p.roots(static_cast<Eigen::Index>(k), b) = std::sqrt(std::max(d[b], 0.0f));
+    }
+    p.padded.push_back(padded);
   }
+  p.root_norms = p.roots.rowwise().squaredNorm();
   return p;
 }
 
-// Chi-squared distance of two descriptors, abandoned (returning a value >= bound) as soon as
-// the partial sum reaches `bound`. Each term is >= 0, so the partial sums only grow.
-double BoundedChiSquared(const Descriptor& a, const Descriptor& b, double bound) {
-  const double twice_bound = 2.0 * bound;
+// Chi-squared distance of two descriptors, in double, term by term in bin order.
+double ExactChiSquared(const Descriptor& a, const Descriptor& b) {
   double sum = 0.0;
   for (int k = 0; k < 33; ++k) {
     const double s = static_cast<double>(a[k]) + b[k];
     if (s > 0.0) {
       const double d = static_cast<double>(a[k]) - b[k];
       sum += d * d / s;
-      if (sum >= twice_bound) return 0.5 * sum;
     }
   }
   return 0.5 * sum;
 }
 
-// Squared Hellinger distances H^2 = Σ(√a-√b)^2 of every descriptor of `a` (rows) to every
-// descriptor of `b` (columns), row-major, with the first nearest column of each row and the
-// first nearest row of each column. One matrix serves both directions of a comparison: (x-y)^2
-// and (y-x)^2 are the same float, so it equals what each direction would compute.
+// The same in float, four or eight bins at a time: within about 1e-6 of ExactChiSquared (33
+// terms in [0, 1], each with a float's relative rounding), used to find the few candidates
+// for the nearest that ExactChiSquared then decides.
+float FastChiSquared(const Padded& a, const Padded& b) {
+  const Padded s = a + b;
+  const Padded d = a - b;
+  return 0.5f * (s > 0.0f).select(d.square() / s, 0.0f).sum();
+}
+
+// Squared Hellinger distances H^2 = Σ(√a-√b)^2 = |√a|^2 + |√b|^2 - 2 √a·√b of every descriptor
+// of `a` (rows) to every descriptor of `b` (columns), row-major, computed as one matrix product,
+// with the first nearest column of each row and the first nearest row of each column. The
+// expansion rounds differently from the direct sum (about 1e-6 here): the bounds below allow
+// for it.
 struct HellingerMatrix {
   HellingerMatrix(const Prepared& a, const Prepared& b)
-      : rows(a.roots.size()), columns(b.roots.size()), h(rows * columns),
-        row_nearest(rows, 0), column_nearest(columns, 0) {
+      : rows(a.descriptors.size()), columns(b.descriptors.size()), row_nearest(rows, 0),
+        column_nearest(columns, 0) {
+    h.noalias() = -2.0f * a.roots * b.roots.transpose();
+    h.colwise() += a.root_norms;
+    h.rowwise() += b.root_norms.transpose();
     for (size_t i = 0; i < rows; ++i) {
-      float* row = &h[i * columns];
       for (size_t j = 0; j < columns; ++j) {
-        row[j] = (a.roots[i] - b.roots[j]).square().sum();
-        if (row[j] < row[row_nearest[i]]) row_nearest[i] = j;
-        if (row[j] < h[column_nearest[j] * columns + j]) column_nearest[j] = i;
+        const float v = at(i, j);
+        if (v < at(i, row_nearest[i])) row_nearest[i] = j;
+        if (v < at(column_nearest[j], j)) column_nearest[j] = i;
       }
     }
   }
+  float at(size_t i, size_t j) const {
+    return h(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
+  }
   size_t rows, columns;
-  std::vector<float> h;
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> h;
   std::vector<size_t> row_nearest, column_nearest;
 };
 
-// Mean over `from` of the chi-squared distance to its nearest descriptor in `to`, exact. Each
-// chi-squared term 0.5 (a-b)^2/(a+b) equals 0.5 (√a-√b)^2 (√a+√b)^2/(a+b), and the last factor
-// lies in [1, 2], so H^2/2 <= chi2 <= H^2 with H^2 from HellingerMatrix (cheap: no division).
-// The nearest in H^2 (nearest[i]) gives a first bound; only descriptors with H^2 < 2 x best can
-// beat it, and only those get the chi-squared distance. hellinger(i, j) is H^2 of from's i and
-// to's j.
-template <typename Hellinger>
+// FastChiSquared of descriptor pairs (row of `a`, column of `b`), each computed once: the
+// chi-squared distance is symmetric, so both directions of a comparison share them.
+class FastChiSquaredCache {
+ public:
+  FastChiSquaredCache(const Prepared& a, const Prepared& b)
+      : a_(a), b_(b), columns_(b.padded.size()), values_(a.padded.size() * columns_, -1.0f) {}
+  float operator()(size_t row, size_t column) {
+    float& v = values_[row * columns_ + column];
+    if (v < 0.0f) v = FastChiSquared(a_.padded[row], b_.padded[column]);
+    return v;
+  }
+
+ private:
+  const Prepared& a_;
+  const Prepared& b_;
+  size_t columns_;
+  std::vector<float> values_;  // -1: not computed yet
+};
+
+// Mean over `from` of the chi-squared distance to its nearest descriptor in `to`, exact: the
+// same double as taking ExactChiSquared to every descriptor of `to`. Each chi-squared term
+// 0.5 (a-b)^2/(a+b) equals 0.5 (√a-√b)^2 (√a+√b)^2/(a+b), and the last factor lies in [1, 2],
+// so H^2/2 <= chi2 <= H^2 (HellingerMatrix; cheap: no division). Per descriptor:
+//  1. the float chi-squared of the nearest in H^2 (nearest[i]) is a first bound `best`;
+//  2. only descriptors with H^2 < 2 best + kSlack can beat it; each gets the float distance,
+//     which tightens `best`;
+//  3. the descriptors whose float distance lies within kTie of the smallest get the exact
+//     distance, and the smallest of those is the answer.
+// kSlack and kTie exceed the float errors of H^2 and of the float distance (a few 1e-6) many
+// times over, so neither step drops the true nearest. hellinger(i, j) and fast(i, j) are H^2
+// and FastChiSquared of from's i and to's j.
+template <typename Hellinger, typename Fast>
 double MeanNearestInDescriptorSpace(const Prepared& from, const Prepared& to,
-                                    const std::vector<size_t>& nearest, Hellinger hellinger) {
+                                    const std::vector<size_t>& nearest, Hellinger hellinger,
+                                    Fast fast) {
+  constexpr float kSlack = 1e-4f;
+  constexpr float kTie = 1e-4f;
+  std::vector<std::pair<float, size_t>> close;  // (float distance, index in `to`)
   double total = 0.0;
   for (size_t i = 0; i < from.descriptors.size(); ++i) {
-    const Descriptor& a = *from.descriptors[i];
-    double best = BoundedChiSquared(a, *to.descriptors[nearest[i]], std::numeric_limits<double>::infinity());
-    for (size_t j = 0; j < to.roots.size(); ++j) {
-      // The float H^2 carries rounding of ~1e-6; the margin keeps the pruning exact.
-      if (j == nearest[i] || hellinger(i, j) >= 2.0 * best + 1e-5) continue;
-      best = std::min(best, BoundedChiSquared(a, *to.descriptors[j], best));
+    close.clear();
+    float best = fast(i, nearest[i]);
+    close.emplace_back(best, nearest[i]);
+    for (size_t j = 0; j < to.descriptors.size(); ++j) {
+      if (j == nearest[i] || hellinger(i, j) >= 2.0f * best + kSlack) continue;
+      const float d = fast(i, j);
+      if (d > best + kTie) continue;
+      close.emplace_back(d, j);
+      best = std::min(best, d);
     }
-    total += best;
+    double exact = std::numeric_limits<double>::infinity();
+    for (const auto& [d, j] : close) {
+      if (d <= best + kTie) exact = std::min(exact, ExactChiSquared(*from.descriptors[i], *to.descriptors[j]));
+    }
+    total += exact;
   }
   return total / static_cast<double>(from.descriptors.size());
 }
@@ -189,10 +247,13 @@ double Shape3dConstraint::EdgeProbability(const Candidate& a, const Candidate& b
   double forward = 0.0, backward = 0.0;
   if (options_.neighbour == Neighbour::kDescriptor) {
     const HellingerMatrix m(pa, pb);
-    forward = MeanNearestInDescriptorSpace(pa, pb, m.row_nearest,
-                                           [&](size_t i, size_t j) { return m.h[i * m.columns + j]; });
-    backward = MeanNearestInDescriptorSpace(pb, pa, m.column_nearest,
-                                            [&](size_t i, size_t j) { return m.h[j * m.columns + i]; });
+    FastChiSquaredCache fast(pa, pb);
+    forward = MeanNearestInDescriptorSpace(
+        pa, pb, m.row_nearest, [&](size_t i, size_t j) { return m.at(i, j); },
+        [&](size_t i, size_t j) { return fast(i, j); });
+    backward = MeanNearestInDescriptorSpace(
+        pb, pa, m.column_nearest, [&](size_t i, size_t j) { return m.at(j, i); },
+        [&](size_t i, size_t j) { return fast(j, i); });
   } else {
     // Centres are parallel to descriptors in every set ComputeFpfh makes; a set built otherwise
     // cannot be matched in space.
