@@ -448,6 +448,64 @@ std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> poi
   return centroids;
 }
 
+void VoxelColorGrid::Add(std::span<const Eigen::Vector3f> points,
+                         std::span<const std::array<uint8_t, 3>> colors, const Eigen::Isometry3f& transform) {
+  constexpr std::array<uint8_t, 3> kGrey = {128, 128, 128};
+  // The batch's own cells, sorted by (key, point index) so that sums follow the points' order.
+  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  std::vector<Eigen::Vector3f> moved;
+  keyed.reserve(points.size());
+  moved.reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f p = transform * points[i];
+    moved.push_back(p);
+    if (Finite(p)) keyed.emplace_back(CellKey(p, inverse_voxel_), static_cast<uint32_t>(i));
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<Cell> batch;
+  for (const auto& [key, i] : keyed) {
+    if (batch.empty() || batch.back().key != key) batch.push_back(Cell{key, Eigen::Vector3d::Zero(), {0, 0, 0}, 0});
+    Cell& cell = batch.back();
+    cell.sum += moved[i].cast<double>();
+    const std::array<uint8_t, 3>& rgb = i < colors.size() ? colors[i] : kGrey;
+    for (int c = 0; c < 3; ++c) cell.color_sum[c] += rgb[c];
+    ++cell.count;
+  }
+  // Merge the two ascending runs, combining equal keys (existing points first).
+  std::vector<Cell> merged;
+  merged.reserve(cells_.size() + batch.size());
+  size_t a = 0, b = 0;
+  while (a < cells_.size() || b < batch.size()) {
+    if (b == batch.size() || (a < cells_.size() && cells_[a].key < batch[b].key)) {
+      merged.push_back(cells_[a++]);
+    } else if (a == cells_.size() || batch[b].key < cells_[a].key) {
+      merged.push_back(batch[b++]);
+    } else {
+      Cell cell = cells_[a++];
+      const Cell& more = batch[b++];
+      cell.sum += more.sum;
+      for (int c = 0; c < 3; ++c) cell.color_sum[c] += more.color_sum[c];
+      cell.count += more.count;
+      merged.push_back(cell);
+    }
+  }
+  cells_ = std::move(merged);
+}
+
+void VoxelColorGrid::Extract(std::vector<Eigen::Vector3f>& points,
+                             std::vector<std::array<uint8_t, 3>>& colors) const {
+  points.clear();
+  colors.clear();
+  points.reserve(cells_.size());
+  colors.reserve(cells_.size());
+  for (const Cell& cell : cells_) {
+    points.push_back((cell.sum / static_cast<double>(cell.count)).cast<float>());
+    std::array<uint8_t, 3> rgb;
+    for (int c = 0; c < 3; ++c) rgb[c] = static_cast<uint8_t>((cell.color_sum[c] + cell.count / 2) / cell.count);
+    colors.push_back(rgb);
+  }
+}
+
 VoxelOccupancy ComputeOccupancy(std::span<const Eigen::Vector3f> points, float voxel_size) {
   VoxelOccupancy occupancy;
   occupancy.voxel_size = voxel_size;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
@@ -120,6 +121,32 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
 // which the normals need.
 std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> points,
                                             float voxel_size);
+// Coloured points averaged per voxel (the cells of VoxelCentroids), added a batch at a time,
+// so that merging many clouds holds one entry per occupied cell rather than every point (the
+// partial and object models). Each cell's centroid and mean colour (rounded) equal those of all
+// the points added to it, whatever the batches; the sums are in double and integers, in the
+// order the points were added. Non-finite points are skipped.
+class VoxelColorGrid {
+ public:
+  explicit VoxelColorGrid(float voxel_size) : inverse_voxel_(1.0f / voxel_size) {}
+  // Adds transform * points[i] with colors[i] (grey where colors is shorter).
+  void Add(std::span<const Eigen::Vector3f> points, std::span<const std::array<uint8_t, 3>> colors,
+           const Eigen::Isometry3f& transform = Eigen::Isometry3f::Identity());
+  size_t cells() const { return cells_.size(); }
+  // The centroid and mean colour of every occupied cell, in ascending key order.
+  void Extract(std::vector<Eigen::Vector3f>& points, std::vector<std::array<uint8_t, 3>>& colors) const;
+
+ private:
+  struct Cell {
+    uint64_t key = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    std::array<uint32_t, 3> color_sum = {0, 0, 0};
+    uint32_t count = 0;
+  };
+  float inverse_voxel_;
+  std::vector<Cell> cells_;  // ascending key
+};
+
 // The occupied cells, as sorted unique keys.
 VoxelOccupancy ComputeOccupancy(std::span<const Eigen::Vector3f> points, float voxel_size);
 // Number of keys present in both (sorted unique) sets.

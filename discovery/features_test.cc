@@ -142,6 +142,66 @@ TEST(VoxelCentroids, AveragesThePointsOfEachCell) {
   EXPECT_TRUE(centroids[1].isApprox(points[2], 1e-6f));
 }
 
+TEST(VoxelColorGrid, AveragesPointsAndColoursPerCellInKeyOrder) {
+  // Coordinates and colours chosen so that the sums are exact: one cell at x in [0.25, 0.5)
+  // (voxel 0.25) holding two points, one at x in [0, 0.25), a NaN that is skipped.
+  const std::vector<Eigen::Vector3f> points = {{0.3125f, 0.0625f, 0.0625f},
+                                               {0.0625f, 0.0625f, 0.0625f},
+                                               {0.4375f, 0.125f, 0.0625f},
+                                               {NAN, 0.0f, 0.0f}};
+  const std::vector<std::array<uint8_t, 3>> colors = {{10, 20, 30}, {1, 2, 3}, {11, 21, 32}, {0, 0, 0}};
+  VoxelColorGrid grid(0.25f);
+  grid.Add(points, colors);
+  EXPECT_EQ(grid.cells(), 2u);
+  std::vector<Eigen::Vector3f> centres;
+  std::vector<std::array<uint8_t, 3>> means;
+  grid.Extract(centres, means);
+  ASSERT_EQ(centres.size(), 2u);
+  ASSERT_EQ(means.size(), 2u);
+  EXPECT_EQ(centres[0], Eigen::Vector3f(0.0625f, 0.0625f, 0.0625f));  // the lower x cell first
+  EXPECT_EQ(centres[1], Eigen::Vector3f(0.375f, 0.09375f, 0.0625f));
+  EXPECT_EQ(means[0], (std::array<uint8_t, 3>{1, 2, 3}));
+  EXPECT_EQ(means[1], (std::array<uint8_t, 3>{11, 21, 31}));  // 20.5 and 30.5 round up (exactly 31)
+}
+
+TEST(VoxelColorGrid, BatchesAndTransformsGiveWhatOneBatchGives) {
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> grid_step(0, 255);  // multiples of 1/256 m: exact sums
+  std::vector<Eigen::Vector3f> points;
+  std::vector<std::array<uint8_t, 3>> colors;
+  for (int i = 0; i < 3000; ++i) {
+    points.emplace_back(grid_step(rng) / 256.0f, grid_step(rng) / 256.0f, grid_step(rng) / 256.0f);
+    colors.push_back({static_cast<uint8_t>(grid_step(rng)), static_cast<uint8_t>(i % 256), 7});
+  }
+  VoxelColorGrid whole(0.1f);
+  whole.Add(points, colors);
+  // The same points in three batches, the last one given shifted back by 1 m and moved by the
+  // transform; the second without colours (grey).
+  VoxelColorGrid batched(0.1f);
+  const std::span<const Eigen::Vector3f> all(points);
+  batched.Add(all.subspan(0, 1000), std::span(colors).subspan(0, 1000));
+  std::vector<Eigen::Vector3f> shifted;
+  for (size_t i = 2000; i < points.size(); ++i) shifted.push_back(points[i] - Eigen::Vector3f(1, 0, 0));
+  Eigen::Isometry3f back = Eigen::Isometry3f::Identity();
+  back.translation() = Eigen::Vector3f(1, 0, 0);
+  batched.Add(shifted, std::span(colors).subspan(2000), back);
+  batched.Add(all.subspan(1000, 1000), {});
+
+  std::vector<std::array<uint8_t, 3>> grey_middle = colors;
+  for (size_t i = 1000; i < 2000; ++i) grey_middle[i] = {128, 128, 128};
+  VoxelColorGrid expected(0.1f);
+  expected.Add(points, grey_middle);
+  std::vector<Eigen::Vector3f> got_points, expected_points, whole_points;
+  std::vector<std::array<uint8_t, 3>> got_colors, expected_colors, whole_colors;
+  batched.Extract(got_points, got_colors);
+  expected.Extract(expected_points, expected_colors);
+  whole.Extract(whole_points, whole_colors);
+  EXPECT_EQ(got_points, expected_points);
+  EXPECT_EQ(got_colors, expected_colors);
+  EXPECT_EQ(got_points, whole_points);  // the colours differ, the cells do not
+  EXPECT_LE(whole.cells(), 1000u);  // 10 x 10 x 10 cells at most, whatever the 3000 points
+}
+
 TEST(ComputeFpfh, DescriptorsAreNormalisedOneVoxelEach) {
   // 20 x 20 cm plane sampled every 2.5 mm, offset so that no sample sits on a cell boundary.
   const auto plane = GridPlane({0.00125f, 0.00125f, 0.5f}, {0.0025f, 0, 0}, {0, 0.0025f, 0}, 80, 80);

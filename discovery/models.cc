@@ -5,12 +5,12 @@
 
 #include <pcl/console/print.h>
 #include <pcl/filters/statistical_outlier_removal.h>
-#include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
 
 #include "absl/strings/str_cat.h"
+#include "discovery/features.h"
 #include "discovery/point_search.h"
 
 namespace lrod::discovery {
@@ -84,33 +84,10 @@ class Aligner {
   Icp icp_;
 };
 
-PointModel VoxelMerge(const std::vector<Eigen::Vector3f>& points,
-                      const std::vector<std::array<uint8_t, 3>>& colors, float voxel_size) {
-  auto cloud = std::make_shared<CloudRgb>();
-  cloud->resize(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
-    pcl::PointXYZRGB& q = (*cloud)[i];
-    q.x = points[i].x();
-    q.y = points[i].y();
-    q.z = points[i].z();
-    q.r = colors[i][0];
-    q.g = colors[i][1];
-    q.b = colors[i][2];
-  }
-  CloudRgb filtered;
-  pcl::VoxelGrid<pcl::PointXYZRGB> grid;
-  grid.setInputCloud(cloud);
-  grid.setLeafSize(voxel_size, voxel_size, voxel_size);
-  grid.setDownsampleAllData(true);  // average colours too
-  grid.filter(filtered);
-  PointModel out;
-  out.points.reserve(filtered.size());
-  out.colors.reserve(filtered.size());
-  for (const auto& q : filtered) {
-    out.points.emplace_back(q.x, q.y, q.z);
-    out.colors.push_back({q.r, q.g, q.b});
-  }
-  return out;
+PointModel ModelOf(const VoxelColorGrid& grid) {
+  PointModel model;
+  grid.Extract(model.points, model.colors);
+  return model;
 }
 
 Eigen::Vector3f Centroid(const std::vector<Eigen::Vector3f>& points) {
@@ -174,20 +151,16 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
   for (size_t i = 1; i < members.size(); ++i) {
     if (members[i]->points_world.size() > members[reference]->points_world.size()) reference = i;
   }
-  std::vector<Eigen::Vector3f> points;
-  std::vector<std::array<uint8_t, 3>> colors;
+  VoxelColorGrid grid(options.voxel_size);
   std::optional<Aligner> aligner;
   if (options.icp_refine && members.size() > 1) aligner.emplace(members[reference]->points_world, options);
   for (size_t i = 0; i < members.size(); ++i) {
     const Candidate& c = *members[i];
     Eigen::Isometry3f correction = Eigen::Isometry3f::Identity();
     if (aligner.has_value() && i != reference) correction = aligner->Refine(c.points_world);
-    for (size_t k = 0; k < c.points_world.size(); ++k) {
-      points.push_back(correction * c.points_world[k]);
-      colors.push_back(k < c.colors.size() ? c.colors[k] : std::array<uint8_t, 3>{128, 128, 128});
-    }
+    grid.Add(c.points_world, c.colors, correction);
   }
-  return VoxelMerge(points, colors, options.voxel_size);
+  return ModelOf(grid);
 }
 
 PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOptions& options) {
@@ -197,8 +170,8 @@ PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOpti
     if (parts[i]->size() > parts[reference]->size()) reference = i;
   }
   const Eigen::Vector3f reference_centroid = Centroid(parts[reference]->points);
-  std::vector<Eigen::Vector3f> points;
-  std::vector<std::array<uint8_t, 3>> colors;
+  // Each aligned part goes straight into the grid: the transient is one part and the cells.
+  VoxelColorGrid grid(options.voxel_size);
   ModelOptions wide = options;
   std::optional<Aligner> aligner;
   // Partial models of different visits can be far apart (drift, or the object was moved): the
@@ -221,12 +194,9 @@ PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOpti
         placement = aligner->Refine(shifted) * placement;
       }
     }
-    for (size_t k = 0; k < part.size(); ++k) {
-      points.push_back(placement * part.points[k]);
-      colors.push_back(part.colors[k]);
-    }
+    grid.Add(part.points, part.colors, placement);
   }
-  PointModel merged = VoxelMerge(points, colors, options.voxel_size);
+  PointModel merged = ModelOf(grid);
   if (options.outlier_neighbours <= 0 || merged.size() <= static_cast<size_t>(options.outlier_neighbours)) {
     return merged;
   }

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace lrod::discovery {
@@ -62,14 +64,17 @@ TEST(MergeCandidates, VoxelGridBoundsTheDensityAndAveragesColour) {
 }
 
 TEST(MergeCandidates, IcpCorrectsASmallOdometryError) {
-  const auto surface = BoxSurface({0, 0, 1}, {0.12f, 0.08f, 0.1f}, 0.002f);
+  // The box is off the 3 mm grid: a face on a cell boundary would split between two cells by
+  // rounding alone (z = 1.05 is one).
+  const Eigen::Vector3f centre(0.0007f, 0.0011f, 1.0013f);
+  const auto surface = BoxSurface(centre, {0.12f, 0.08f, 0.1f}, 0.002f);
   std::vector<Eigen::Vector3f> shifted;
   const Eigen::Vector3f error(0.008f, -0.005f, 0.004f);
-  for (const auto& p : BoxSurface({0, 0, 1}, {0.12f, 0.08f, 0.1f}, 0.002f, 2)) {
+  for (const auto& p : BoxSurface(centre, {0.12f, 0.08f, 0.1f}, 0.002f, 2)) {
     shifted.push_back(p + error);
   }
   Candidate reference = MakeCandidate(surface, {10, 20, 30});
-  reference.points_world.push_back({0, 0, 1.05f});  // one more point: the reference
+  reference.points_world.push_back(centre + Eigen::Vector3f(0, 0, 0.05f));  // one more point: the reference
   reference.colors.push_back({10, 20, 30});
   Candidate drifted = MakeCandidate(shifted, {10, 20, 30});
   const Candidate* members[] = {&drifted, &reference};
@@ -81,11 +86,23 @@ TEST(MergeCandidates, IcpCorrectsASmallOdometryError) {
   const PointModel raw = MergeCandidates(members, without_icp);
   // Without ICP the two copies stay apart and occupy about twice the voxels.
   EXPECT_LT(static_cast<double>(refined.size()), 0.7 * static_cast<double>(raw.size()));
-  // The merge sits where the reference alone does (voxel means are not raw means).
+  // The merge lies on the reference's surface: its points are within a voxel's rounding of the
+  // reference's model, while the unrefined copy lies the odometry error (along each face's
+  // normal: 4-8 mm) away.
   const Candidate* alone[] = {&reference};
   const PointModel reference_model = MergeCandidates(alone, with_icp);
-  EXPECT_LT((Mean(refined.points) - Mean(reference_model.points)).norm(), 0.0025f);
-  EXPECT_GT((Mean(raw.points) - Mean(reference_model.points)).norm(), 0.004f);
+  auto mean_distance_to_reference = [&](const PointModel& m) {
+    double total = 0.0;
+    for (const auto& p : m.points) {
+      float nearest = std::numeric_limits<float>::infinity();
+      for (const auto& q : reference_model.points) nearest = std::min(nearest, (p - q).squaredNorm());
+      total += std::sqrt(nearest);
+    }
+    return total / static_cast<double>(m.size());
+  };
+  // (Measured: 0.55 mm and 2.9 mm; the raw merge's half from the reference itself is at 0.)
+  EXPECT_LT(mean_distance_to_reference(refined), 0.001);
+  EXPECT_GT(mean_distance_to_reference(raw), 0.002);
 }
 
 TEST(MergeCandidates, ImplausibleCorrectionKeepsOdometry) {
