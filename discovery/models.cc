@@ -147,18 +147,26 @@ void from_json(const nlohmann::json& j, ModelOptions& o) {
 
 PointModel MergeCandidates(std::span<const Candidate* const> members, const ModelOptions& options) {
   if (members.empty()) return {};
+  // Members may hold camera-frame points only (the pipeline drops the world copy once the
+  // features are computed): WorldPoints gives the same floats either way.
+  auto point_count = [](const Candidate& c) { return std::max(c.points_world.size(), c.points_camera.size()); };
   size_t reference = 0;
   for (size_t i = 1; i < members.size(); ++i) {
-    if (members[i]->points_world.size() > members[reference]->points_world.size()) reference = i;
+    if (point_count(*members[i]) > point_count(*members[reference])) reference = i;
   }
   VoxelColorGrid grid(options.voxel_size);
   std::optional<Aligner> aligner;
-  if (options.icp_refine && members.size() > 1) aligner.emplace(members[reference]->points_world, options);
+  if (options.icp_refine && members.size() > 1) {
+    std::vector<Eigen::Vector3f> scratch;
+    aligner.emplace(WorldPoints(*members[reference], scratch), options);
+  }
+  std::vector<Eigen::Vector3f> scratch;
   for (size_t i = 0; i < members.size(); ++i) {
     const Candidate& c = *members[i];
+    const std::vector<Eigen::Vector3f>& world = WorldPoints(c, scratch);
     Eigen::Isometry3f correction = Eigen::Isometry3f::Identity();
-    if (aligner.has_value() && i != reference) correction = aligner->Refine(c.points_world);
-    grid.Add(c.points_world, c.colors, correction);
+    if (aligner.has_value() && i != reference) correction = aligner->Refine(world);
+    grid.Add(world, c.colors, correction);
   }
   return ModelOf(grid);
 }

@@ -131,7 +131,13 @@ absl::StatusOr<std::vector<Candidate>> FrameCandidates(const discovery::Candidat
                                                        const discovery::FrameContext& context,
                                                        const discovery::FeatureOptions& features) {
   LROD_ASSIGN_OR_RETURN(std::vector<Candidate> candidates, generator.Generate(frame, intrinsics, context));
-  for (Candidate& c : candidates) discovery::ComputeFeatures(c, features);
+  for (Candidate& c : candidates) {
+    discovery::ComputeFeatures(c, features);
+    // The world-frame points are pose * camera points, which discovery::WorldPoints recomputes
+    // to the same floats where they are needed (the partial models); a sequence's candidates
+    // wait for its local step, and this halves what they hold.
+    c.points_world = {};
+  }
   return candidates;
 }
 

@@ -109,7 +109,9 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
 
 // The two units of work that the pipeline, the embedded service and the workers share.
 
-// The candidates of one kept frame with the local step's descriptors computed.
+// The candidates of one kept frame with the local step's descriptors computed. Their world-frame
+// points are dropped (discovery::WorldPoints recomputes the same floats from the camera-frame
+// points and the pose).
 absl::StatusOr<std::vector<discovery::Candidate>> FrameCandidates(
     const discovery::CandidateGenerator& generator, const Frame& frame,
     const CameraIntrinsics& intrinsics, const discovery::FrameContext& context,
