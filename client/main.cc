@@ -8,6 +8,7 @@
 
 #include "client/cli.h"
 #include "common/exit_codes.h"
+#include "common/memory.h"
 #include "discovery/models.h"
 
 #ifndef LROD_VERSION
@@ -26,6 +27,7 @@ void OnRun(CLI::App* sub, std::function<CommandResult()> fn) {
 }  // namespace lrod::cli
 
 int main(int argc, char** argv) {
+  lrod::LimitMallocArenas();  // before any thread starts
   lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   // Logs (warnings, and --verbose's events) go to stderr: stdout carries --json's output.
   spdlog::set_default_logger(spdlog::stderr_color_mt("lrod"));

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/exit_codes.h"
+#include "common/memory.h"
 #include "common/signals.h"
 #include "coordinator/coordinator.h"
 #include "coordinator/service.h"
@@ -16,6 +17,7 @@
 #include "discovery/models.h"
 
 int main(int argc, char** argv) {
+  lrod::LimitMallocArenas();  // before any thread starts
   lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   CLI::App app{
       "lrod-coordinator: the lrod service's coordinator. Stores ingested streams in RocksDB under\n"

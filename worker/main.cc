@@ -8,12 +8,14 @@
 #include <spdlog/spdlog.h>
 
 #include "common/exit_codes.h"
+#include "common/memory.h"
 #include "common/signals.h"
 #include "discovery/models.h"
 #include "proto/grpc_util.h"
 #include "worker/worker.h"
 
 int main(int argc, char** argv) {
+  lrod::LimitMallocArenas();  // before any thread starts
   lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   CLI::App app{
       "lrod-worker: processes the sequences of lrod jobs. Registers with the coordinator, leases a\n"
