@@ -610,6 +610,38 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
     has_normal[i] = 1;
   }
 
+  // Which centres get a descriptor: those with a normal and a neighbour with a normal at a
+  // nonzero distance (its SPFH then makes every sub-histogram positive, below). With at most
+  // max_descriptors kept, only the chosen ones (entries k * m / max of those m) and the
+  // neighbours whose SPFH they weight are computed: the same floats, in the same order, as
+  // computing all and choosing afterwards. A weight 1 / d^2 that overflows could make a
+  // descriptor NaN and drop it, which this cannot foresee: then everything is computed.
+  const size_t keep = static_cast<size_t>(options.max_descriptors);
+  std::vector<uint8_t> spfh_needed(n, 1), chosen(n, 1);
+  if (keep > 0) {
+    std::vector<uint8_t> has_partner(n, 0);
+    bool overflow = false;
+    for (const PointPair& pair : pairs) {
+      if (!has_normal[pair.i] || !has_normal[pair.j] || pair.squared_distance == 0.0f) continue;
+      has_partner[pair.i] = has_partner[pair.j] = 1;
+      overflow |= !std::isfinite(1.0f / pair.squared_distance);
+    }
+    std::vector<uint32_t> described;
+    for (size_t i = 0; i < n; ++i) {
+      if (has_normal[i] && has_partner[i]) described.push_back(static_cast<uint32_t>(i));
+    }
+    if (!overflow && described.size() > keep) {
+      std::fill(chosen.begin(), chosen.end(), 0);
+      std::fill(spfh_needed.begin(), spfh_needed.end(), 0);
+      for (size_t k = 0; k < keep; ++k) chosen[described[k * described.size() / keep]] = 1;
+      for (const PointPair& pair : pairs) {
+        if (!has_normal[pair.i] || !has_normal[pair.j] || pair.squared_distance == 0.0f) continue;
+        if (chosen[pair.i]) spfh_needed[pair.j] = 1;
+        if (chosen[pair.j]) spfh_needed[pair.i] = 1;
+      }
+    }
+  }
+
   // SPFH: one histogram of pair features per centre over its neighbours with normals, each
   // sub-histogram summing to 100 as in PCL. A voxel without a normal is left out entirely, as
   // if removed from the cloud.
@@ -626,7 +658,7 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
   fpfh.assign(n, Histogram36{});
   for (const PointPair& pair : pairs) {
     const uint32_t i = pair.i, j = pair.j;
-    if (!has_normal[i] || !has_normal[j]) continue;
+    if (!has_normal[i] || !has_normal[j] || !(spfh_needed[i] || spfh_needed[j])) continue;
     bool tie = false;
     const PairBins ij = PairFeatureBins(centres[i], normals[i], centres[j], normals[j], &tie);
     // The features do not depend on the order of the pair except on an exact tie of the two
@@ -650,13 +682,13 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
     const uint32_t i = pair.i, j = pair.j;
     if (!has_normal[i] || !has_normal[j] || pair.squared_distance == 0.0f) continue;
     const float weight = 1.0f / pair.squared_distance;
-    fpfh[i].Map() += weight * spfh[j].Map();
-    fpfh[j].Map() += weight * spfh[i].Map();
+    if (chosen[i]) fpfh[i].Map() += weight * spfh[j].Map();
+    if (chosen[j]) fpfh[j].Map() += weight * spfh[i].Map();
   }
   result.centres.reserve(n);
   result.descriptors.reserve(n);
   for (size_t i = 0; i < n; ++i) {
-    if (!has_normal[i]) continue;
+    if (!has_normal[i] || !chosen[i]) continue;
     std::array<double, 3> part = {0.0, 0.0, 0.0};
     for (int b = 0; b < 33; ++b) part[b / 11] += fpfh[i].bins[b];
     // No neighbour within feature_radius: PCL leaves an all-zero (or NaN) histogram; dropped.
@@ -672,8 +704,7 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
     scratch = FpfhScratch{};  // a large model: give the memory back
   }
   const size_t computed = result.descriptors.size();
-  const size_t keep = static_cast<size_t>(options.max_descriptors);
-  if (keep > 0 && computed > keep) {
+  if (keep > 0 && computed > keep) {  // the overflow case above: choose now
     for (size_t k = 0; k < keep; ++k) {  // k * computed / keep >= k: in place, front to back
       const size_t i = k * computed / keep;
       result.centres[k] = result.centres[i];

@@ -202,6 +202,40 @@ TEST(VoxelColorGrid, BatchesAndTransformsGiveWhatOneBatchGives) {
   EXPECT_LE(whole.cells(), 1000u);  // 10 x 10 x 10 cells at most, whatever the 3000 points
 }
 
+TEST(ComputeFpfh, CappedSetEqualsTheChosenEntriesOfTheFullSet) {
+  // A noisy sphere and a plane beside it at 3 mm: thousands of descriptors, some centres
+  // without a normal or a partner. The capped computation works out only the chosen
+  // descriptors and their neighbours' SPFH; it must give the very floats of the full set's
+  // entries k * n / max.
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.0008f);
+  std::vector<Eigen::Vector3f> points = SpherePoints({0.1f, 0.0f, 1.0f}, 0.06f, 6000);
+  for (auto& p : points) p += Eigen::Vector3f(noise(rng), noise(rng), noise(rng));
+  for (const auto& p : GridPlane({-0.2f, -0.1f, 1.1f}, {0.002f, 0, 0}, {0, 0.002f, 0}, 80, 60)) {
+    points.push_back(p);
+  }
+  points.push_back({0.5f, 0.5f, 0.5f});  // a lone point: no normal
+  FpfhOptions all = FpfhOptions::ForVoxelSize(0.003f);
+  const FpfhSet full = ComputeFpfh(points, Eigen::Vector3f::Zero(), all);
+  ASSERT_GT(full.descriptors.size(), 1000u);
+  for (int max : {1, 7, 128, 999}) {
+    FpfhOptions capped = all;
+    capped.max_descriptors = max;
+    const FpfhSet got = ComputeFpfh(points, Eigen::Vector3f::Zero(), capped);
+    ASSERT_EQ(got.descriptors.size(), static_cast<size_t>(max));
+    ASSERT_EQ(got.centres.size(), static_cast<size_t>(max));
+    for (size_t k = 0; k < got.descriptors.size(); ++k) {
+      const size_t i = k * full.descriptors.size() / static_cast<size_t>(max);
+      EXPECT_EQ(got.centres[k], full.centres[i]) << "max " << max << ", entry " << k;
+      EXPECT_EQ(got.descriptors[k], full.descriptors[i]) << "max " << max << ", entry " << k;
+    }
+  }
+  // A cap above the count keeps everything.
+  FpfhOptions large = all;
+  large.max_descriptors = static_cast<int>(full.descriptors.size()) + 5;
+  EXPECT_EQ(ComputeFpfh(points, Eigen::Vector3f::Zero(), large).descriptors, full.descriptors);
+}
+
 TEST(ComputeFpfh, DescriptorsAreNormalisedOneVoxelEach) {
   // 20 x 20 cm plane sampled every 2.5 mm, offset so that no sample sits on a cell boundary.
   const auto plane = GridPlane({0.00125f, 0.00125f, 0.5f}, {0.0025f, 0, 0}, {0, 0.0025f, 0}, 80, 80);
