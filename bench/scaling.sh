@@ -11,6 +11,8 @@
 # candidates, local, global; candidates and local summed over the worker threads), the ratio to
 # the previous row's total, peak RSS (the kernel's VmHWM), the largest sample before the global
 # step began (from the coordinator's log line "global step begins") and the store's size on disk.
+# Each store is deleted once measured (10 + 20 + 40 minutes write about 25 GB); set
+# SCALING_KEEP=1 to keep them. The JSON summary, log and RSS samples stay in SCALING_WORK.
 set -euo pipefail
 
 LROD=${LROD:-build/dev/client/lrod}
@@ -58,4 +60,5 @@ for minutes in $LENGTHS; do
   previous=$total
   gb() { awk -v k="$1" 'BEGIN { printf "%.2f", k / 1048576 }'; }
   echo "$row | $ratio | $(gb "$peak_kb") | $(gb "$before_global_kb") | $(du -sh "$dir" | cut -f1) |"
+  [[ "${SCALING_KEEP:-0}" == 1 ]] || rm -rf "$dir"
 done
