@@ -16,7 +16,7 @@ TEST(LimitMallocArenas, OnePerCoreUnlessTheEnvironmentSaysOtherwise) {
   EXPECT_EQ(*cap, static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
 
   ASSERT_EQ(setenv("MALLOC_ARENA_MAX", "3", 1), 0);
-  EXPECT_EQ(LimitMallocArenas(), std::nullopt);  // glibc read the variable at start-up
+  EXPECT_EQ(LimitMallocArenas(), std::nullopt);  // the user's setting stands: nothing changed
   unsetenv("MALLOC_ARENA_MAX");
 #else
   EXPECT_EQ(LimitMallocArenas(), std::nullopt);

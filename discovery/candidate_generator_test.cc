@@ -11,6 +11,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "discovery/features.h"
+
 namespace lrod::discovery {
 namespace {
 
@@ -295,6 +297,12 @@ TEST(PlaneCandidateGenerator, CandidatesCarryTheirFrameAndConsistentGeometry) {
     if (k > 0) {
       EXPECT_LT((*candidates)[k - 1].pixels.front(), c.pixels.front());
     }
+    // WorldPoints recomputes exactly these floats from the camera points and the pose (the
+    // pipeline drops points_world once the features are computed).
+    Candidate camera_only = c;
+    camera_only.points_world.clear();
+    std::vector<Eigen::Vector3f> scratch;
+    EXPECT_EQ(WorldPoints(camera_only, scratch), c.points_world);
     EXPECT_GT(c.objectness, 0.5f);  // free-standing objects of plausible size
     EXPECT_LE(c.objectness, 1.0f);
     for (size_t i = 0; i < c.pixels.size(); ++i) {

@@ -451,6 +451,7 @@ std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> poi
 void VoxelColorGrid::Add(std::span<const Eigen::Vector3f> points,
                          std::span<const std::array<uint8_t, 3>> colors, const Eigen::Isometry3f& transform) {
   constexpr std::array<uint8_t, 3> kGrey = {128, 128, 128};
+  if (!(inverse_voxel_ > 0.0f) || !std::isfinite(inverse_voxel_)) return;
   // The batch's own cells, sorted by (key, point index) so that sums follow the points' order.
   std::vector<std::pair<uint64_t, uint32_t>> keyed;
   std::vector<Eigen::Vector3f> moved;
@@ -614,8 +615,9 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
   // nonzero distance (its SPFH then makes every sub-histogram positive, below). With at most
   // max_descriptors kept, only the chosen ones (entries k * m / max of those m) and the
   // neighbours whose SPFH they weight are computed: the same floats, in the same order, as
-  // computing all and choosing afterwards. A weight 1 / d^2 that overflows could make a
-  // descriptor NaN and drop it, which this cannot foresee: then everything is computed.
+  // computing all and choosing afterwards. A weight 1 / d^2 that overflows (a NaN descriptor,
+  // dropped) or is so small that weighting underflows to 0 (radii of kilometres) breaks that
+  // foresight: then everything is computed.
   const size_t keep = static_cast<size_t>(options.max_descriptors);
   std::vector<uint8_t> spfh_needed(n, 1), chosen(n, 1);
   if (keep > 0) {
@@ -624,7 +626,8 @@ FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector
     for (const PointPair& pair : pairs) {
       if (!has_normal[pair.i] || !has_normal[pair.j] || pair.squared_distance == 0.0f) continue;
       has_partner[pair.i] = has_partner[pair.j] = 1;
-      overflow |= !std::isfinite(1.0f / pair.squared_distance);
+      const float weight = 1.0f / pair.squared_distance;
+      overflow |= !std::isfinite(weight) || weight < 1e-20f;
     }
     std::vector<uint32_t> described;
     for (size_t i = 0; i < n; ++i) {

@@ -123,12 +123,15 @@ std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> poi
                                             float voxel_size);
 // Coloured points averaged per voxel (the cells of VoxelCentroids), added a batch at a time,
 // so that merging many clouds holds one entry per occupied cell rather than every point (the
-// partial and object models). Each cell's centroid and mean colour (rounded) equal those of all
-// the points added to it, whatever the batches; the sums are in double and integers, in the
-// order the points were added. Non-finite points are skipped.
+// partial and object models). Each cell's centroid is the mean of the points added to it,
+// summed in double per batch and then across batches (so up to the last bits of a double,
+// whatever the batches), and its colour the rounded mean of integer sums (exact up to 16.8
+// million points in one cell). Non-finite points are skipped; a voxel_size that is not > 0
+// leaves the grid empty.
 class VoxelColorGrid {
  public:
-  explicit VoxelColorGrid(float voxel_size) : inverse_voxel_(1.0f / voxel_size) {}
+  explicit VoxelColorGrid(float voxel_size)
+      : inverse_voxel_(voxel_size > 0.0f ? 1.0f / voxel_size : 0.0f) {}
   // Adds transform * points[i] with colors[i] (grey where colors is shorter).
   void Add(std::span<const Eigen::Vector3f> points, std::span<const std::array<uint8_t, 3>> colors,
            const Eigen::Isometry3f& transform = Eigen::Isometry3f::Identity());

@@ -161,7 +161,7 @@ TEST(VoxelColorGrid, AveragesPointsAndColoursPerCellInKeyOrder) {
   EXPECT_EQ(centres[0], Eigen::Vector3f(0.0625f, 0.0625f, 0.0625f));  // the lower x cell first
   EXPECT_EQ(centres[1], Eigen::Vector3f(0.375f, 0.09375f, 0.0625f));
   EXPECT_EQ(means[0], (std::array<uint8_t, 3>{1, 2, 3}));
-  EXPECT_EQ(means[1], (std::array<uint8_t, 3>{11, 21, 31}));  // 20.5 and 30.5 round up (exactly 31)
+  EXPECT_EQ(means[1], (std::array<uint8_t, 3>{11, 21, 31}));  // 10.5 and 20.5 round up
 }
 
 TEST(VoxelColorGrid, BatchesAndTransformsGiveWhatOneBatchGives) {
@@ -215,6 +215,10 @@ TEST(ComputeFpfh, CappedSetEqualsTheChosenEntriesOfTheFullSet) {
     points.push_back(p);
   }
   points.push_back({0.5f, 0.5f, 0.5f});  // a lone point: no normal
+  // A centre with a normal (two neighbours within the 6 mm normal radius) whose neighbours have
+  // none (they are 10 mm apart): no partner, so no descriptor, and it must not count among
+  // those the chosen entries are taken from.
+  for (float x : {-0.005f, 0.0f, 0.005f}) points.push_back({0.3f + x, 0.3001f, 0.3001f});
   FpfhOptions all = FpfhOptions::ForVoxelSize(0.003f);
   const FpfhSet full = ComputeFpfh(points, Eigen::Vector3f::Zero(), all);
   ASSERT_GT(full.descriptors.size(), 1000u);

@@ -135,8 +135,9 @@ absl::StatusOr<std::vector<Candidate>> FrameCandidates(const discovery::Candidat
     discovery::ComputeFeatures(c, features);
     // The world-frame points are pose * camera points, which discovery::WorldPoints recomputes
     // to the same floats where they are needed (the partial models); a sequence's candidates
-    // wait for its local step, and this halves what they hold.
-    c.points_world = {};
+    // wait for its local step, and this halves what they hold. A generator that gives world
+    // points only keeps them.
+    if (!c.points_camera.empty()) c.points_world = {};
   }
   return candidates;
 }

@@ -62,22 +62,9 @@ Prepared Prepare(const FpfhSet& set, size_t max) {
   return p;
 }
 
-// Chi-squared distance of two descriptors, in double, term by term in bin order.
-double ExactChiSquared(const Descriptor& a, const Descriptor& b) {
-  double sum = 0.0;
-  for (int k = 0; k < 33; ++k) {
-    const double s = static_cast<double>(a[k]) + b[k];
-    if (s > 0.0) {
-      const double d = static_cast<double>(a[k]) - b[k];
-      sum += d * d / s;
-    }
-  }
-  return 0.5 * sum;
-}
-
-// The same in float, four or eight bins at a time: within about 1e-6 of ExactChiSquared (33
-// terms in [0, 1], each with a float's relative rounding), used to find the few candidates
-// for the nearest that ExactChiSquared then decides.
+// ChiSquaredDistance (features.h, in double) in float, four bins at a time: within a few 1e-7
+// of it (33 terms in [0, 1], each with a float's relative rounding), used to find the few
+// candidates for the nearest that ChiSquaredDistance then decides.
 float FastChiSquared(const Padded& a, const Padded& b) {
   const Padded s = a + b;
   const Padded d = a - b;
@@ -132,7 +119,7 @@ class FastChiSquaredCache {
 };
 
 // Mean over `from` of the chi-squared distance to its nearest descriptor in `to`, exact: the
-// same double as taking ExactChiSquared to every descriptor of `to`. Each chi-squared term
+// same double as taking ChiSquaredDistance to every descriptor of `to`. Each chi-squared term
 // 0.5 (a-b)^2/(a+b) equals 0.5 (√a-√b)^2 (√a+√b)^2/(a+b), and the last factor lies in [1, 2],
 // so H^2/2 <= chi2 <= H^2 (HellingerMatrix; cheap: no division). Per descriptor:
 //  1. the float chi-squared of the nearest in H^2 (nearest[i]) is a first bound `best`;
@@ -141,8 +128,9 @@ class FastChiSquaredCache {
 //  3. the descriptors whose float distance lies within kTie of the smallest get the exact
 //     distance, and the smallest of those is the answer.
 // kSlack and kTie exceed the float errors of H^2 and of the float distance (a few 1e-6) many
-// times over, so neither step drops the true nearest. hellinger(i, j) and fast(i, j) are H^2
-// and FastChiSquared of from's i and to's j.
+// times over, so neither step drops the true nearest. The bounds assume what ComputeFpfh makes:
+// bins >= 0 summing to 1. hellinger(i, j) and fast(i, j) are H^2 and FastChiSquared of from's
+// i and to's j.
 template <typename Hellinger, typename Fast>
 double MeanNearestInDescriptorSpace(const Prepared& from, const Prepared& to,
                                     const std::vector<size_t>& nearest, Hellinger hellinger,
@@ -164,7 +152,7 @@ double MeanNearestInDescriptorSpace(const Prepared& from, const Prepared& to,
     }
     double exact = std::numeric_limits<double>::infinity();
     for (const auto& [d, j] : close) {
-      if (d <= best + kTie) exact = std::min(exact, ExactChiSquared(*from.descriptors[i], *to.descriptors[j]));
+      if (d <= best + kTie) exact = std::min(exact, ChiSquaredDistance(*from.descriptors[i], *to.descriptors[j]));
     }
     total += exact;
   }

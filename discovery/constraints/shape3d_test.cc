@@ -1,5 +1,6 @@
 #include "discovery/constraints/shape3d.h"
 
+#include <cmath>
 #include <random>
 
 #include <gmock/gmock.h>
@@ -160,6 +161,17 @@ TEST(Shape3dConstraint, PrunedSearchEqualsBruteForce) {
   Candidate a, b;
   a.features.fpfh_1cm = random_set(70);
   b.features.fpfh_1cm = random_set(90);
+  // Near-ties, where float rounding could pick the wrong nearest: copies of a's descriptors in
+  // b, exact and with one bin nudged by one float step either way.
+  for (int i = 0; i < 20; ++i) {
+    std::array<float, 33> d = a.features.fpfh_1cm.descriptors[i];
+    b.features.fpfh_1cm.descriptors.push_back(d);
+    d[i % 33] = std::nextafter(d[i % 33], 1.0f);
+    b.features.fpfh_1cm.descriptors.push_back(d);
+    d[(i + 5) % 33] = std::nextafter(d[(i + 5) % 33], 0.0f);
+    b.features.fpfh_1cm.descriptors.push_back(d);
+  }
+  b.features.fpfh_1cm.centres.resize(b.features.fpfh_1cm.descriptors.size(), Eigen::Vector3f::Zero());
   auto mean_nearest = [](const FpfhSet& from, const FpfhSet& to) {
     double total = 0.0;
     for (const auto& x : from.descriptors) {
@@ -173,7 +185,9 @@ TEST(Shape3dConstraint, PrunedSearchEqualsBruteForce) {
                                        mean_nearest(b.features.fpfh_1cm, a.features.fpfh_1cm));
   Shape3dConstraint::Options all;
   all.max_descriptors = 0;
-  EXPECT_NEAR(Shape3dConstraint(all).EdgeProbability(a, b), expected, 1e-9);
+  // The same double, not merely close: the float search only picks whom to compute exactly.
+  EXPECT_EQ(Shape3dConstraint(all).EdgeProbability(a, b), expected);
+  EXPECT_EQ(Shape3dConstraint(all).EdgeProbability(b, a), expected);
 }
 
 TEST(Shape3dConstraint, MaxDescriptorsTakesAnEvenlySpreadSubset) {
