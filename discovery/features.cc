@@ -451,20 +451,13 @@ std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> poi
 void VoxelColorGrid::Add(std::span<const Eigen::Vector3f> points,
                          std::span<const std::array<uint8_t, 3>> colors, const Eigen::Isometry3f& transform) {
   constexpr std::array<uint8_t, 3> kGrey = {128, 128, 128};
-  if (!(inverse_voxel_ > 0.0f) || !std::isfinite(inverse_voxel_)) return;
-  // The batch's own cells, sorted by (key, point index) so that sums follow the points' order.
-  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  if (!(voxel_size_ > 0.0f)) return;
   std::vector<Eigen::Vector3f> moved;
-  keyed.reserve(points.size());
   moved.reserve(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3f p = transform * points[i];
-    moved.push_back(p);
-    if (Finite(p)) keyed.emplace_back(CellKey(p, inverse_voxel_), static_cast<uint32_t>(i));
-  }
-  std::sort(keyed.begin(), keyed.end());
+  for (const Eigen::Vector3f& p : points) moved.push_back(transform * p);
+  // The batch's own cells, in (key, point index) order so that sums follow the points' order.
   std::vector<Cell> batch;
-  for (const auto& [key, i] : keyed) {
+  for (const auto& [key, i] : SortedCells(moved, voxel_size_)) {
     if (batch.empty() || batch.back().key != key) batch.push_back(Cell{key, Eigen::Vector3d::Zero(), {0, 0, 0}, 0});
     Cell& cell = batch.back();
     cell.sum += moved[i].cast<double>();

@@ -130,8 +130,7 @@ std::vector<Eigen::Vector3f> VoxelCentroids(std::span<const Eigen::Vector3f> poi
 // leaves the grid empty.
 class VoxelColorGrid {
  public:
-  explicit VoxelColorGrid(float voxel_size)
-      : inverse_voxel_(voxel_size > 0.0f ? 1.0f / voxel_size : 0.0f) {}
+  explicit VoxelColorGrid(float voxel_size) : voxel_size_(voxel_size) {}
   // Adds transform * points[i] with colors[i] (grey where colors is shorter).
   void Add(std::span<const Eigen::Vector3f> points, std::span<const std::array<uint8_t, 3>> colors,
            const Eigen::Isometry3f& transform = Eigen::Isometry3f::Identity());
@@ -146,7 +145,7 @@ class VoxelColorGrid {
     std::array<uint32_t, 3> color_sum = {0, 0, 0};
     uint32_t count = 0;
   };
-  float inverse_voxel_;
+  float voxel_size_;
   std::vector<Cell> cells_;  // ascending key
 };
 

@@ -155,15 +155,13 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
     if (point_count(*members[i]) > point_count(*members[reference])) reference = i;
   }
   VoxelColorGrid grid(options.voxel_size);
+  std::vector<Eigen::Vector3f> reference_scratch, scratch;
+  const std::vector<Eigen::Vector3f>& reference_world = WorldPoints(*members[reference], reference_scratch);
   std::optional<Aligner> aligner;
-  if (options.icp_refine && members.size() > 1) {
-    std::vector<Eigen::Vector3f> scratch;
-    aligner.emplace(WorldPoints(*members[reference], scratch), options);
-  }
-  std::vector<Eigen::Vector3f> scratch;
+  if (options.icp_refine && members.size() > 1) aligner.emplace(reference_world, options);
   for (size_t i = 0; i < members.size(); ++i) {
     const Candidate& c = *members[i];
-    const std::vector<Eigen::Vector3f>& world = WorldPoints(c, scratch);
+    const std::vector<Eigen::Vector3f>& world = i == reference ? reference_world : WorldPoints(c, scratch);
     Eigen::Isometry3f correction = Eigen::Isometry3f::Identity();
     if (aligner.has_value() && i != reference) correction = aligner->Refine(world);
     grid.Add(world, c.colors, correction);
