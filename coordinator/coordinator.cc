@@ -64,7 +64,8 @@ std::optional<std::pair<int, int>> PngSize(const std::string& bytes) {
   return std::make_pair(static_cast<int>(be32(16)), static_cast<int>(be32(20)));
 }
 
-// Checks the images of a kept frame cheaply (PNG headers); anything else is decoded fully.
+// Checks the images of a kept frame cheaply: raw pixels by their byte counts (all DecodeFrame
+// checks of them), PNGs by their headers; anything else is decoded fully.
 absl::Status CheckImages(const v1::FrameData& frame, const CameraIntrinsics& intrinsics) {
   if (frame.color().empty() || frame.depth().empty()) {
     return absl::InvalidArgumentError(absl::StrCat(
@@ -73,6 +74,7 @@ absl::Status CheckImages(const v1::FrameData& frame, const CameraIntrinsics& int
   if (!(frame.depth_scale() > 0.0) || !std::isfinite(frame.depth_scale())) {
     return absl::InvalidArgumentError(absl::StrCat(FrameName(frame), ": depth_scale must be > 0"));
   }
+  if (frame.encoding() == v1::IMAGE_ENCODING_RAW) return wire::CheckRawImageSizes(frame, intrinsics);
   const auto color = PngSize(frame.color());
   const auto depth = PngSize(frame.depth());
   if (color.has_value() && depth.has_value()) {

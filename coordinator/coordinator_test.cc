@@ -226,6 +226,31 @@ TEST_F(CoordinatorTest, WrongImageSizeIsRefused) {
   EXPECT_THAT(std::string(s.message()), HasSubstr("8x7"));
 }
 
+// Raw frames are vetted by their byte counts: a whole frame is stored, a short one refused
+// with DecodeFrame's message, naming the frame.
+TEST_F(CoordinatorTest, RawFramesAreCheckedByTheirSizes) {
+  auto session = coordinator_->StartIngest(Header());
+  ASSERT_TRUE(session.ok());
+  v1::FrameData f = DriveFrame(0);
+  f.set_encoding(v1::IMAGE_ENCODING_RAW);
+  f.set_color(std::string(kWidth * kHeight * 3, '\x7f'));
+  f.set_depth(std::string(kWidth * kHeight * 2, '\x10'));
+  EXPECT_TRUE((*session)->Add(f).ok());
+  v1::FrameData short_depth = DriveFrame(1);
+  short_depth.set_encoding(v1::IMAGE_ENCODING_RAW);
+  short_depth.set_color(f.color());
+  short_depth.set_depth(std::string(kWidth * kHeight * 2 - 1, '\x10'));
+  // Frame 1 is kept only if it moved enough; the check applies to kept frames, so push the
+  // camera far ahead.
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation().z() = 0.5;
+  wire::ToProto(far, short_depth.mutable_pose());
+  absl::Status s = (*session)->Add(short_depth);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(s.message()), HasSubstr("frame-1 (frame 1)"));
+  EXPECT_THAT(std::string(s.message()), HasSubstr("FrameData.depth has 95 bytes, but raw 8x6 needs 96"));
+}
+
 TEST_F(CoordinatorTest, OtherMotionOptionsForAStoredStreamAreRefused) {
   ASSERT_TRUE(IngestFrames(0, 50).ok());
   v1::IngestHeader h = Header();

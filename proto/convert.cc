@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "common/status_macros.h"
 #include "dataset/reader_common.h"
 
 namespace lrod::wire {
@@ -427,6 +428,18 @@ absl::StatusOr<v1::FrameData> EncodeFrame(const Frame& frame, const FrameEncodeO
   return data;
 }
 
+absl::Status CheckRawImageSizes(const v1::FrameData& data, const CameraIntrinsics& intrinsics) {
+  const size_t pixels = static_cast<size_t>(intrinsics.width) * static_cast<size_t>(intrinsics.height);
+  auto check_bytes = [&](const std::string& bytes, size_t per_pixel, std::string_view what) {
+    if (bytes.size() == pixels * per_pixel) return absl::OkStatus();
+    return absl::InvalidArgumentError(absl::StrCat(
+        FrameName(data.source(), data.index()), ": FrameData.", std::string(what), " has ", bytes.size(),
+        " bytes, but raw ", intrinsics.width, "x", intrinsics.height, " needs ", pixels * per_pixel));
+  };
+  LROD_RETURN_IF_ERROR(check_bytes(data.color(), 3, "color"));
+  return check_bytes(data.depth(), 2, "depth");
+}
+
 absl::StatusOr<Frame> DecodeFrame(const v1::FrameData& data, const CameraIntrinsics& intrinsics) {
   const std::string name = FrameName(data.source(), data.index());
   Frame frame;
@@ -467,15 +480,8 @@ absl::StatusOr<Frame> DecodeFrame(const v1::FrameData& data, const CameraIntrins
                      " is not one this version knows (PNG 1, raw 2)"));
   }
   if (raw) {
+    LROD_RETURN_IF_ERROR(CheckRawImageSizes(data, intrinsics));
     const size_t pixels = static_cast<size_t>(intrinsics.width) * static_cast<size_t>(intrinsics.height);
-    auto check_bytes = [&](const std::string& bytes, size_t per_pixel, std::string_view what) {
-      if (bytes.size() == pixels * per_pixel) return absl::OkStatus();
-      return absl::InvalidArgumentError(absl::StrCat(
-          name, ": FrameData.", std::string(what), " has ", bytes.size(), " bytes, but raw ",
-          intrinsics.width, "x", intrinsics.height, " needs ", pixels * per_pixel));
-    };
-    if (absl::Status s = check_bytes(data.color(), 3, "color"); !s.ok()) return s;
-    if (absl::Status s = check_bytes(data.depth(), 2, "depth"); !s.ok()) return s;
     frame.color = cv::Mat(intrinsics.height, intrinsics.width, CV_8UC3);
     std::memcpy(frame.color.data, data.color().data(), data.color().size());
     cv::Mat raw_depth(intrinsics.height, intrinsics.width, CV_16UC1);

@@ -52,6 +52,10 @@ absl::StatusOr<v1::FrameData> EncodeFrame(const Frame& frame, const FrameEncodeO
 // Decodes what EncodeFrame wrote. INVALID_ARGUMENT naming frame.source (or the index) when an
 // image does not decode, has the wrong type, or its size differs from `intrinsics`.
 absl::StatusOr<Frame> DecodeFrame(const v1::FrameData& data, const CameraIntrinsics& intrinsics);
+// For a frame with IMAGE_ENCODING_RAW images: whether DecodeFrame would accept their sizes,
+// which is all it checks of raw pixels (any bytes are an image), so the coordinator can vet a
+// frame at ingest without decoding it. The same INVALID_ARGUMENT as DecodeFrame.
+absl::Status CheckRawImageSizes(const v1::FrameData& data, const CameraIntrinsics& intrinsics);
 
 void ToProto(const discovery::Candidate& candidate, v1::CandidateData* out);
 absl::StatusOr<discovery::Candidate> FromProto(const v1::CandidateData& data);
