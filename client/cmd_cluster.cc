@@ -122,6 +122,7 @@ struct SubmitArgs {
   std::string global_constraints;
   std::string config_file;
   uint32_t max_attempts = 0;
+  bool follow = false;
   bool json = false;
 };
 
@@ -141,6 +142,7 @@ absl::Status Submit(const SubmitArgs& args) {
   request.set_constraints(args.constraints);
   request.set_global_constraints(args.global_constraints);
   request.set_max_attempts(args.max_attempts);
+  request.set_follow(args.follow);
 
   LROD_ASSIGN_OR_RETURN(CoordinatorConnection connection, args.coordinator.Connect());
   grpc::ClientContext context;
@@ -173,6 +175,10 @@ void PrintJob(const v1::JobStatus& s) {
   if (!s.constraints().empty()) std::printf("  constraints  %s\n", s.constraints().c_str());
   if (!s.global_constraints().empty()) {
     std::printf("  global       %s\n", s.global_constraints().c_str());
+  }
+  if (s.awaiting_streams_size() > 0) {
+    std::printf("  following    the ingest of %s (more tasks as it closes sequences)\n",
+                absl::StrJoin(s.awaiting_streams(), ", ").c_str());
   }
   std::printf("  tasks        %llu total: %llu done, %llu leased, %llu queued, %llu failed\n",
               static_cast<unsigned long long>(s.tasks_total()),
@@ -384,6 +390,10 @@ void AddClusterCommands(CLI::App& app) {
                   "JSON pipeline configuration file (as for lrod run), checked here and sent");
   sub->add_option("--max-attempts", submit->max_attempts,
                   "Attempts per task before the job fails (default: the coordinator's, 3)");
+  sub->add_flag("--follow", submit->follow,
+                "Also take the sequences that the streams' ingest closes from now on, each as soon "
+                "as it is closed, until an ingest of every stream has finished (the streams need "
+                "not exist yet); then the global step. Needs a sequenced expression (with seq)");
   sub->add_flag("--json", submit->json, "Print {\"job_id\": N}");
   OnRun(sub, [submit] { return Submit(*submit); });
 

@@ -169,27 +169,64 @@ absl::Status Run(const RunArgs& args) {
 
   ProgressLine bar;
   const std::string stream = args.stream.empty() ? StreamNameFor(args.dataset) : args.stream;
+  v1::SubmitJobRequest submit;
+  submit.add_streams(stream);
+  submit.set_config_json(nlohmann::json(options).dump());
+  // A sequenced expression gets its job before the ingest, following it: each sequence is
+  // worked on as soon as it is closed, while the next ones are read (the paper ran candidate
+  // generation alongside data acquisition). `visual` compares the whole stream: after it.
+  bool sequenced = false;
+  {
+    auto local = discovery::BoundExpression::Parse(options.local.expression, discovery::ConstraintRegistry::Builtin(),
+                                                   options.local.constraint_options);
+    for (const auto& name : discovery::NamesIn(local->expr())) sequenced |= name == "seq";
+  }
+  submit.set_follow(sequenced);
+  v1::SubmitJobReply submitted;
+  auto submit_job = [&]() -> absl::Status {
+    grpc::ClientContext context;
+    return wire::FromGrpc(stub->SubmitJob(&context, submit, &submitted));
+  };
+  if (sequenced) LROD_RETURN_IF_ERROR(submit_job());
+  auto job_status = [&]() -> std::optional<v1::JobStatus> {
+    grpc::ClientContext context;
+    v1::JobRequest request;
+    request.set_job_id(submitted.job_id());
+    v1::JobStatus s;
+    if (!stub->GetJob(&context, request, &s).ok()) return std::nullopt;
+    return s;
+  };
+
   client::IngestClientOptions ingest;
   ingest.stream = stream;
   ingest.motion = options.motion;
   ingest.encode_threads = threads;
-  LROD_ASSIGN_OR_RETURN(v1::IngestReply ingested,
-                        client::IngestDataset(*stub, *dataset, ingest, [&](const client::IngestProgress& p) {
-                          if (p.frames_read % 16 != 0) return;
-                          bar.Update(p.frames_read, p.frames_total,
-                                     absl::StrFormat("ingest: %d frames, %d with images", p.frames_read,
-                                                     p.frames_with_images));
-                        }));
-  const double ingest_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-
-  v1::SubmitJobRequest submit;
-  submit.add_streams(stream);
-  submit.set_config_json(nlohmann::json(options).dump());
-  v1::SubmitJobReply submitted;
-  {
-    grpc::ClientContext context;
-    LROD_RETURN_IF_ERROR(wire::FromGrpc(stub->SubmitJob(&context, submit, &submitted)));
+  absl::StatusOr<v1::IngestReply> ingest_reply =
+      client::IngestDataset(*stub, *dataset, ingest, [&](const client::IngestProgress& p) {
+        if (p.frames_read % 16 != 0) return;
+        std::string job;
+        if (sequenced && bar.enabled()) {
+          if (std::optional<v1::JobStatus> s = job_status()) {
+            job = absl::StrFormat("; job %d: %d of %d sequences done", s->job_id(), s->tasks_done(), s->tasks_total());
+          }
+        }
+        bar.Update(p.frames_read, p.frames_total,
+                   absl::StrFormat("ingest: %d frames, %d with images%s", p.frames_read, p.frames_with_images, job));
+      });
+  if (!ingest_reply.ok()) {
+    if (sequenced) {  // the job would wait for the rest of the stream
+      grpc::ClientContext context;
+      v1::JobRequest request;
+      request.set_job_id(submitted.job_id());
+      v1::JobStatus ignored;
+      (void)stub->CancelJob(&context, request, &ignored);
+    }
+    return ingest_reply.status();
   }
+  const v1::IngestReply& ingested = *ingest_reply;
+  const double ingest_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  if (!sequenced) LROD_RETURN_IF_ERROR(submit_job());
+
   v1::JobStatus status;
   {
     grpc::ClientContext context;

@@ -8,6 +8,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "proto/grpc_util.h"
 
 namespace lrod::client {
@@ -101,6 +102,7 @@ nlohmann::json JobStatusJson(const v1::JobStatus& s) {
           {"streams", std::vector<std::string>(s.streams().begin(), s.streams().end())},
           {"constraints", s.constraints()},
           {"global_constraints", s.global_constraints()},
+          {"awaiting_streams", std::vector<std::string>(s.awaiting_streams().begin(), s.awaiting_streams().end())},
           {"tasks_total", s.tasks_total()},
           {"tasks_queued", s.tasks_queued()},
           {"tasks_leased", s.tasks_leased()},
@@ -122,6 +124,9 @@ std::string JobProgressLine(const v1::JobStatus& s) {
       "job %d %s: %d/%d tasks done, %d leased, %d failed; %d partial models", s.job_id(),
       JobStateName(s.state()), s.tasks_done(), s.tasks_total(), s.tasks_leased(),
       s.tasks_failed(), s.partial_models());
+  if (s.awaiting_streams_size() > 0) {
+    absl::StrAppend(&line, "; following the ingest of ", absl::StrJoin(s.awaiting_streams(), ","));
+  }
   if (s.state() == v1::JOB_STATE_SUCCEEDED) absl::StrAppend(&line, "; ", s.objects(), " objects");
   return line;
 }

@@ -73,6 +73,11 @@ TEST(JobStatusJson, NamesTheStateAndCarriesTheCounts) {
   EXPECT_EQ(j["seconds"]["local"], 12.5);
   EXPECT_EQ(j["error"], "task 3: out of memory");
   EXPECT_EQ(JobProgressLine(s), "job 12 FAILED: 5/7 tasks done, 1 leased, 1 failed; 30 partial models");
+  EXPECT_EQ(j["awaiting_streams"], nlohmann::json::array());
+  s.add_awaiting_streams("b");
+  EXPECT_EQ(JobStatusJson(s)["awaiting_streams"], nlohmann::json({"b"}));
+  EXPECT_EQ(JobProgressLine(s),
+            "job 12 FAILED: 5/7 tasks done, 1 leased, 1 failed; 30 partial models; following the ingest of b");
 }
 
 TEST(ConnectCoordinator, NobodyListeningIsUnavailableNamingTheAddressAfterTheTimeout) {

@@ -187,7 +187,8 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     }
     record_.set_next_index(frame.index() + 1);
     record_.set_frames_stored(record_.frames_stored() + 1);
-    if (pending_frames_ >= owner_->options_.ingest_batch_frames) return Commit();
+    // A closed sequence is stored at once: a job following the stream can start on it.
+    if (pending_frames_ >= owner_->options_.ingest_batch_frames || closed_since_commit_) return Commit();
     return absl::OkStatus();
   }
 
@@ -195,7 +196,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     CloseOpenSequence();
     // The next ingest into this stream starts a sequence of its own.
     sequencer_.StartNewSequence();
-    LROD_RETURN_IF_ERROR(Commit());
+    LROD_RETURN_IF_ERROR(Commit(/*finished=*/true));
     v1::IngestReply reply;
     reply.set_stream(record_.name());
     reply.set_frames_received(received_);
@@ -217,12 +218,14 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
                open_->SerializeAsString());
     record_.set_sequences_closed(record_.sequences_closed() + 1);
     ++closed_;
+    closed_since_commit_ = true;
     open_.reset();
   }
 
   // One durable write: the frames since the last commit, the open sequence and the stream's
-  // sequencer state, together.
-  absl::Status Commit() {
+  // sequencer state, together. Then jobs following the stream take the sequences it closed
+  // (and, `finished`, stop awaiting it).
+  absl::Status Commit(bool finished = false) {
     if (open_.has_value()) {
       batch_.Put(Table::kSequences, keys::Sequence(record_.name(), open_->sequence_id()),
                  open_->SerializeAsString());
@@ -234,7 +237,10 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     absl::Status status = owner_->store_->Write(batch_);
     batch_ = WriteBatch();
     pending_frames_ = 0;
-    return status;
+    if (!status.ok()) return status;
+    if (!closed_since_commit_ && !finished) return status;
+    closed_since_commit_ = false;
+    return owner_->IngestCommitted(record_.name(), finished);
   }
 
   Coordinator* const owner_;
@@ -245,6 +251,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
   std::optional<discovery::VisualOdometry> odometry_;
   WriteBatch batch_;
   int pending_frames_ = 0;
+  bool closed_since_commit_ = false;
   uint64_t received_ = 0, duplicate_ = 0, kept_ = 0, closed_ = 0;
 };
 
@@ -406,6 +413,12 @@ absl::Status Coordinator::Recover() {
     for (uint64_t task_id : job.task_ids) {
       if (tasks_[task_id].state() == v1::TASK_STATE_QUEUED) queue_.push_back(task_id);
     }
+    // A following job's tasks for sequences whose ingest stored them just before the crash.
+    const std::vector<std::string> awaiting(job.record.awaiting_streams().begin(),
+                                            job.record.awaiting_streams().end());
+    for (const std::string& stream : awaiting) {
+      LROD_RETURN_IF_ERROR(FollowIngestLocked(job, stream, /*finished=*/false));
+    }
     MaybeScheduleGlobalLocked(job);
   }
   return absl::OkStatus();
@@ -442,6 +455,7 @@ v1::JobStatus Coordinator::StatusLocked(const JobState& job) const {
   s.set_objects(r.objects());
   s.set_frames(r.frames());
   s.set_global_seconds(r.global_seconds());
+  for (const auto& stream : r.awaiting_streams()) s.add_awaiting_streams(stream);
   for (uint64_t id : job.task_ids) {
     const v1::TaskRecord& t = tasks_.at(id);
     // One task per sequence, or one over all of a stream's sequences for `visual`.
@@ -503,6 +517,11 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
                                                    options.local.constraint_options);
     for (const auto& name : discovery::NamesIn(local->expr())) sequenced |= name == "seq";
   }
+  if (request.follow() && !sequenced) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "follow needs a sequenced local expression (with seq); '", options.local.expression,
+        "' makes one task of a whole stream, which cannot start before the stream is complete"));
+  }
   struct Pending {
     std::string stream;
     uint32_t ordinal;
@@ -515,6 +534,11 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     const std::string& stream = request.streams(k);
     if (!seen.insert(stream).second) {
       return absl::InvalidArgumentError(absl::StrCat("stream '", stream, "' is named twice"));
+    }
+    if (request.follow()) {
+      // Its sequences are taken under the lock below, with those the ingest closes later.
+      LROD_RETURN_IF_ERROR(ValidStreamName(stream));
+      continue;
     }
     LROD_ASSIGN_OR_RETURN(std::optional<v1::StreamRecord> record,
                           ReadRecord<v1::StreamRecord>(*store_, Table::kStreams, keys::Stream(stream)));
@@ -537,7 +561,7 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
         }));
     LROD_RETURN_IF_ERROR(parse_error);
   }
-  if (sequences.empty()) {
+  if (sequences.empty() && !request.follow()) {
     return absl::FailedPreconditionError(absl::StrCat(
         "streams ", absl::StrJoin(request.streams(), ","), " have no complete sequence yet"));
   }
@@ -575,23 +599,130 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     created.push_back(std::move(t));
   }
   r.set_frames(frames);
+  const uint64_t first_task_id = created.empty() ? meta_.next_task_id() : created.front().task_id();
+  if (request.follow()) {
+    for (const auto& s : request.streams()) r.add_awaiting_streams(s);
+    for (int k = 0; k < request.streams_size(); ++k) {
+      absl::Status covered = CoverClosedSequencesLocked(job, request.streams(k), k, batch, created);
+      if (!covered.ok()) {
+        meta_.set_next_job_id(job_id);
+        meta_.set_next_task_id(first_task_id);
+        return covered;
+      }
+    }
+  }
   PutJobLocked(job, batch);
   PutMetaLocked(batch);
   absl::Status written = store_->Write(batch);
   if (!written.ok()) {
     meta_.set_next_job_id(job_id);  // nothing was stored; ids are reused
-    meta_.set_next_task_id(created.front().task_id());
+    meta_.set_next_task_id(first_task_id);
     return written;
   }
   for (auto& t : created) {
     queue_.push_back(t.task_id());
     tasks_[t.task_id()] = std::move(t);
   }
-  spdlog::info("job {}: {} tasks over {} kept frames of {}", job_id, created.size(), frames,
-               absl::StrJoin(request.streams(), ","));
-  jobs_[job_id] = std::move(job);
+  spdlog::info("job {}: {} tasks over {} kept frames of {}{}", job_id, created.size(), job.record.frames(),
+               absl::StrJoin(request.streams(), ","), request.follow() ? ", following their ingest" : "");
+  JobState& stored = jobs_[job_id] = std::move(job);
+  MaybeScheduleGlobalLocked(stored);
   changed_.notify_all();
   return job_id;
+}
+
+absl::Status Coordinator::CoverClosedSequencesLocked(JobState& job, const std::string& stream,
+                                                     uint32_t ordinal, WriteBatch& batch,
+                                                     std::vector<v1::TaskRecord>& created) {
+  std::set<uint64_t> covered;
+  for (uint64_t id : job.task_ids) {
+    const v1::TaskRecord& t = tasks_.at(id);
+    if (t.stream() == stream) covered.insert(t.sequence_ids().begin(), t.sequence_ids().end());
+  }
+  for (const v1::TaskRecord& t : created) {
+    if (t.stream() == stream) covered.insert(t.sequence_ids().begin(), t.sequence_ids().end());
+  }
+  absl::Status parse_error;
+  LROD_RETURN_IF_ERROR(store_->ScanPrefix(
+      Table::kSequences, keys::SequencePrefix(stream), [&](std::string_view key, std::string_view value) {
+        absl::StatusOr<v1::SequenceRecord> seq = ParseRecord<v1::SequenceRecord>(value, "sequences", key);
+        if (!seq.ok()) {
+          parse_error = seq.status();
+          return false;
+        }
+        if (!seq->closed() || covered.count(seq->sequence_id()) > 0) return true;
+        v1::TaskRecord t;
+        t.set_task_id(meta_.next_task_id());
+        meta_.set_next_task_id(t.task_id() + 1);
+        t.set_job_id(job.record.job_id());
+        t.set_stream(stream);
+        t.add_sequence_ids(seq->sequence_id());
+        t.set_frames(seq->frames());
+        t.set_state(v1::TASK_STATE_QUEUED);
+        t.set_stream_ordinal(ordinal);
+        job.record.set_tasks_total(job.record.tasks_total() + 1);
+        job.record.set_frames(job.record.frames() + seq->frames());
+        PutTaskLocked(t, batch);
+        created.push_back(std::move(t));
+        return true;
+      }));
+  return parse_error;
+}
+
+absl::Status Coordinator::FollowIngestLocked(JobState& job, const std::string& stream, bool finished) {
+  const auto& streams = job.record.streams();
+  const auto at = std::find(streams.begin(), streams.end(), stream);
+  if (at == streams.end()) return absl::OkStatus();
+  const v1::JobRecord before = job.record;
+  const uint64_t first_task_id = meta_.next_task_id();
+  WriteBatch batch;
+  std::vector<v1::TaskRecord> created;
+  LROD_RETURN_IF_ERROR(CoverClosedSequencesLocked(job, stream, static_cast<uint32_t>(at - streams.begin()),
+                                                  batch, created));
+  bool stopped_awaiting = false;
+  if (finished) {
+    auto* awaiting = job.record.mutable_awaiting_streams();
+    for (int k = 0; k < awaiting->size(); ++k) {
+      if (awaiting->Get(k) != stream) continue;
+      awaiting->erase(awaiting->begin() + k);
+      stopped_awaiting = true;
+      break;
+    }
+  }
+  if (created.empty() && !stopped_awaiting) return absl::OkStatus();
+  PutJobLocked(job, batch);
+  PutMetaLocked(batch);
+  if (absl::Status written = store_->Write(batch); !written.ok()) {
+    job.record = before;  // nothing was stored: the next commit of the ingest, or Recover, retries
+    meta_.set_next_task_id(first_task_id);
+    return written;
+  }
+  for (auto& t : created) {
+    job.task_ids.push_back(t.task_id());
+    queue_.push_back(t.task_id());
+    tasks_[t.task_id()] = std::move(t);
+  }
+  if (!created.empty()) {
+    spdlog::info("job {}: {} more tasks from the ingest of {}", job.record.job_id(), created.size(), stream);
+  }
+  MaybeScheduleGlobalLocked(job);
+  changed_.notify_all();
+  return absl::OkStatus();
+}
+
+absl::Status Coordinator::IngestCommitted(const std::string& stream, bool finished) {
+  std::lock_guard<std::mutex> lock(mu_);
+  absl::Status first_error;
+  for (auto& [id, job] : jobs_) {
+    if (Finished(job.record.state())) continue;
+    const auto& awaiting = job.record.awaiting_streams();
+    if (std::find(awaiting.begin(), awaiting.end(), stream) == awaiting.end()) continue;
+    absl::Status s = FollowIngestLocked(job, stream, finished);
+    if (!s.ok() && first_error.ok()) {
+      first_error = absl::Status(s.code(), absl::StrCat("job ", id, " following stream '", stream, "': ", s.message()));
+    }
+  }
+  return first_error;
 }
 
 absl::StatusOr<v1::JobStatus> Coordinator::GetJob(uint64_t job_id) const {
@@ -964,6 +1095,7 @@ void Coordinator::ReaperLoop() {
 
 void Coordinator::MaybeScheduleGlobalLocked(JobState& job) {
   if (Finished(job.record.state()) || job.global_pending) return;
+  if (job.record.awaiting_streams_size() > 0) return;  // a following job takes more tasks yet
   for (uint64_t id : job.task_ids) {
     if (tasks_[id].state() != v1::TASK_STATE_DONE) return;
   }

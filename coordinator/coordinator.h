@@ -137,6 +137,16 @@ class Coordinator {
   void PutJobLocked(JobState& job, storage::WriteBatch& batch);
   void PutMetaLocked(storage::WriteBatch& batch) const;
   void MaybeScheduleGlobalLocked(JobState& job);
+  // A following job: a task for every closed sequence of `stream` (its `ordinal` in the job)
+  // that none of its tasks, nor `created`, covers yet; written to `batch`, appended to `created`
+  // (neither stored nor queued yet), counted in the job's record.
+  absl::Status CoverClosedSequencesLocked(JobState& job, const std::string& stream, uint32_t ordinal,
+                                          storage::WriteBatch& batch, std::vector<v1::TaskRecord>& created);
+  // Stores and queues the tasks CoverClosedSequencesLocked finds; with `finished`, the job stops
+  // awaiting `stream`. Nothing changes when the write fails.
+  absl::Status FollowIngestLocked(JobState& job, const std::string& stream, bool finished);
+  // An ingest of `stream` committed closed sequences, or `finished`: the jobs following it.
+  absl::Status IngestCommitted(const std::string& stream, bool finished);
   absl::Status RunGlobalStep(uint64_t job_id);
   void ReaperLoop();
   void GlobalLoop();

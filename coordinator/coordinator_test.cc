@@ -377,6 +377,63 @@ TEST_F(CoordinatorTest, JobWithEveryTaskDoneRunsTheGlobalStepAndSucceeds) {
   EXPECT_EQ(coordinator_->GetJob(job)->state(), v1::JOB_STATE_SUCCEEDED);
 }
 
+// A following job takes each sequence as the ingest closes it, so a worker starts on it while
+// the stream is still coming; it awaits the ingest's end before the global step, and it ends
+// with the tasks a job submitted after the ingest would have had.
+TEST_F(CoordinatorTest, FollowingJobTakesSequencesAsTheIngestClosesThem) {
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  auto job = coordinator_->SubmitJob(request);  // before the stream exists
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(coordinator_->GetJob(*job)->tasks_total(), 0u);
+  EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  const v1::WorkerIdentity w = Register();
+
+  auto session = coordinator_->StartIngest(Header());
+  ASSERT_TRUE(session.ok());
+  // 0.3 m/s: a frame kept every 6th, 50 to a sequence, so frame 330 closes the first.
+  for (uint64_t i = 0; i < 360; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
+  auto during = coordinator_->GetJob(*job);
+  ASSERT_EQ(during->tasks_total(), 1u);
+  auto lease = coordinator_->LeaseTask(w);
+  ASSERT_TRUE(lease.ok() && lease->has_task());
+  EXPECT_EQ(lease->task().sequence_ids_size(), 1);
+  ASSERT_TRUE(coordinator_->CompleteTask(Commit(w, lease->task().task_id(), lease->task().epoch())).ok());
+  coordinator_->RunPendingGlobalSteps();
+  EXPECT_EQ(coordinator_->GetJob(*job)->state(), v1::JOB_STATE_RUNNING);  // awaits the rest
+
+  // A restart in the middle: the job still follows, and the resumed ingest finishes it.
+  ASSERT_TRUE((*session)->Abandon().ok());
+  session->reset();
+  Reopen();
+  EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  auto resumed = IngestFrames(0, 700);
+  ASSERT_TRUE(resumed.ok()) << resumed.status();
+  const v1::JobStatus after = *coordinator_->GetJob(*job);
+  EXPECT_TRUE(after.awaiting_streams().empty());
+  EXPECT_EQ(after.tasks_total(), Sequences().size());
+  EXPECT_EQ(after.tasks_done(), 1u);
+  const uint64_t plain = Submit();
+  EXPECT_EQ(coordinator_->GetJob(plain)->tasks_total(), after.tasks_total());
+  EXPECT_EQ(coordinator_->GetJob(plain)->frames(), after.frames());
+  EXPECT_EQ(coordinator_->GetJob(plain)->sequences(), after.sequences());
+  CompleteAllTasks(Register());
+  coordinator_->RunPendingGlobalSteps();
+  EXPECT_EQ(coordinator_->GetJob(*job)->state(), v1::JOB_STATE_SUCCEEDED) << coordinator_->GetJob(*job)->error();
+  EXPECT_EQ(coordinator_->GetJob(plain)->state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST_F(CoordinatorTest, FollowNeedsASequencedExpression) {
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  request.set_constraints("visual");
+  auto job = coordinator_->SubmitJob(request);
+  EXPECT_EQ(job.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(job.status().message()), HasSubstr("follow needs a sequenced local expression"));
+}
+
 // A partial model of a red box (top and two sides, 3 mm grid-ish) at `centre`, with the global
 // step's descriptors, as a worker sends it.
 v1::PartialModelData RedBoxPartialModel(uint64_t sequence, const Eigen::Vector3f& centre, uint32_t seed) {

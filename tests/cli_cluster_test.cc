@@ -320,6 +320,7 @@ TEST_F(CliCluster, SubmitSendsTheRequestAndPrintsTheJobId) {
   EXPECT_EQ(service_.submitted.streams(1), "office");
   EXPECT_EQ(service_.submitted.constraints(), "motion & seq");
   EXPECT_EQ(service_.submitted.max_attempts(), 5u);
+  EXPECT_FALSE(service_.submitted.follow());
   EXPECT_EQ(nlohmann::json::parse(service_.submitted.config_json()),
             nlohmann::json::parse(R"({"motion": {"gamma_min": 0.1}})"));
   fs::remove(config);
@@ -330,6 +331,13 @@ TEST_F(CliCluster, SubmitSendsTheRequestAndPrintsTheJobId) {
   EXPECT_EQ(refused.exit_code, 2);
   EXPECT_NE(refused.err.find(bad.string() + ": "), std::string::npos) << refused.err;
   fs::remove(bad);
+}
+
+TEST_F(CliCluster, SubmitFollowAsksForAFollowingJob) {
+  const auto r = RunCommand(Lrod("submit --streams kitchen --follow"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::lock_guard<std::mutex> lock(service_.mutex);
+  EXPECT_TRUE(service_.submitted.follow());
 }
 
 TEST_F(CliCluster, IngestSendsTheStreamAndPrintsTheReply) {

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -97,6 +98,39 @@ TEST(CliRun, SameObjectsWithOneAndTwoThreadsAndEvalReadsThem) {
   EXPECT_EQ(Objects(one).size(), 2 * summary["objects"].get<size_t>());
   fs::remove_all(one);
   fs::remove_all(two);
+}
+
+// The job follows the ingest; when the ingest fails (corrupt PNGs) the run fails naming a
+// file and cancels its job, so that a later run of the mended stream on the same store holds
+// only its own objects (a job left waiting would take that ingest as its own).
+TEST(CliRun, FailedIngestCancelsItsJob) {
+  const fs::path data = FreshDir("tum"), store = FreshDir("store");
+  const auto sim = RunCommand(LrodBinary() + " sim --preset kitchen --minutes 0.15 --seed 3 --out " + data.string());
+  ASSERT_EQ(sim.exit_code, 0) << sim.err;
+  std::vector<fs::path> depth;
+  for (const auto& e : fs::directory_iterator(data / "depth")) depth.push_back(e.path());
+  std::sort(depth.begin(), depth.end());
+  ASSERT_EQ(depth.size(), 198u);
+  // Every depth image from frame 120 on is corrupt: the first kept one among them stops the
+  // ingest after the first sequences were stored.
+  std::vector<std::string> good;
+  for (size_t i = 120; i < depth.size(); ++i) {
+    good.push_back(ReadWholeFile(depth[i]));
+    std::ofstream(depth[i], std::ios::binary) << "not a png";
+  }
+  const std::string run = LrodBinary() + " run " + data.string() + " --stream s --json --data-dir " + store.string();
+  const auto failed = RunCommand(run);
+  EXPECT_NE(failed.exit_code, 0);
+  EXPECT_NE(failed.err.find("depth/"), std::string::npos) << failed.err;
+  for (size_t i = 120; i < depth.size(); ++i) std::ofstream(depth[i], std::ios::binary) << good[i - 120];
+  const auto mended = RunCommand(run);
+  ASSERT_EQ(mended.exit_code, 0) << mended.err;
+  EXPECT_EQ(nlohmann::json::parse(mended.out)["job_id"], 2);
+  const auto objects = Objects(store);
+  EXPECT_FALSE(objects.empty());
+  for (const auto& o : objects) EXPECT_EQ(o["job_id"], 2) << o.dump();
+  fs::remove_all(data);
+  fs::remove_all(store);
 }
 
 TEST(CliRun, PrintConfigShowsThePapersDefaults) {
