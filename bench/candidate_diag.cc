@@ -7,6 +7,7 @@
 //   jq '.frames[].index' /tmp/run/catalog.json > /tmp/kept.txt
 //   build/dev/bench/candidate_diag 'sim:kitchen?minutes=2&seed=1' /tmp/kept.txt > /tmp/cands.tsv
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -100,6 +101,22 @@ int main(int argc, char** argv) {
       cv::imwrite("/tmp/diag_depth.png", depth8);
     }
     for (auto& c : *candidates) {
+      if (getenv("DIAG_SUPPORT") != nullptr) {
+        // Per candidate and plane of its frame: vertical, 5% / 95% height quantiles, and the
+        // share of its points 0-0.5 m above (to stderr), for Θsupport's rules.
+        for (size_t k = 0; k < c.support_planes.size(); ++k) {
+          std::vector<float> h;
+          for (const auto& p : c.points_camera) h.push_back(c.support_planes[k].HeightOf(p));
+          if (h.empty()) continue;
+          std::sort(h.begin(), h.end());
+          const size_t inside = static_cast<size_t>(std::count_if(
+              h.begin(), h.end(), [](float v) { return v >= -0.02f && v <= 0.5f; }));
+          std::fprintf(stderr, "SUP\t%llu\t%llu\t%zu\t%d\t%.3f\t%.3f\t%.3f\n",
+                       static_cast<unsigned long long>(frame.index), static_cast<unsigned long long>(c.id), k,
+                       c.support_planes[k].vertical ? 1 : 0, h[h.size() / 20], h[h.size() - 1 - h.size() / 20],
+                       static_cast<double>(inside) / static_cast<double>(h.size()));
+        }
+      }
       discovery::ComputeFeatures(c, discovery::FeatureOptions::Local());
       std::map<uint32_t, size_t> count;
       for (uint32_t p : c.pixels) {
