@@ -1,5 +1,6 @@
 #include "pipeline/pipeline.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -131,8 +132,10 @@ absl::StatusOr<std::vector<Candidate>> FrameCandidates(const discovery::Candidat
                                                        const discovery::FrameContext& context,
                                                        const discovery::FeatureOptions& features) {
   LROD_ASSIGN_OR_RETURN(std::vector<Candidate> candidates, generator.Generate(frame, intrinsics, context));
+  discovery::FeatureOptions per_frame = features;
+  per_frame.fpfh_local = false;  // RunSequence computes it, for the candidates that need it
   for (Candidate& c : candidates) {
-    discovery::ComputeFeatures(c, features);
+    discovery::ComputeFeatures(c, per_frame);
     // The world-frame points are pose * camera points, which discovery::WorldPoints recomputes
     // to the same floats where they are needed (the partial models); a sequence's candidates
     // wait for its local step, and this halves what they hold. A generator that gives world
@@ -142,11 +145,24 @@ absl::StatusOr<std::vector<Candidate>> FrameCandidates(const discovery::Candidat
   return candidates;
 }
 
+void ComputeNodeFeatures(std::span<Candidate> candidates, const BoundExpression& local_theta,
+                         const PipelineOptions& options) {
+  const std::vector<BoundExpression> conjuncts = local_theta.Conjuncts();
+  const double p_min = options.local.csg.p_min;
+  for (Candidate& c : candidates) {
+    const bool can_be_a_node = std::all_of(conjuncts.begin(), conjuncts.end(), [&](const BoundExpression& e) {
+      return e.NodeProbability(c, p_min, nullptr) > p_min;
+    });
+    if (can_be_a_node) discovery::ComputeMissingFeatures(c, options.features);
+  }
+}
+
 absl::StatusOr<SequenceOutput> RunSequence(std::vector<Candidate> candidates,
                                            const BoundExpression& local_theta,
                                            const PipelineOptions& options) {
   SequenceOutput out;
   out.candidates = candidates.size();
+  ComputeNodeFeatures(candidates, local_theta, options);
   LROD_ASSIGN_OR_RETURN(out.local, discovery::RunLocalStep(candidates, local_theta, options.local,
                                                            options.global.Features()));
   // Keep the masks of the candidates that made a partial model; drop everything else.

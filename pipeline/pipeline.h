@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -109,9 +110,11 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
 
 // The two units of work that the pipeline, the embedded service and the workers share.
 
-// The candidates of one kept frame with the local step's descriptors computed. Their world-frame
-// points are dropped (discovery::WorldPoints recomputes the same floats from the camera-frame
-// points and the pose).
+// The candidates of one kept frame with the local step's descriptors computed, all but the
+// local FPFH (`features.fpfh_local`), the costliest: RunSequence computes it for the candidates
+// that can pass the node constraints, a quarter fewer on the simulated streams. Their
+// world-frame points are dropped (discovery::WorldPoints recomputes the same floats from the
+// camera-frame points and the pose).
 absl::StatusOr<std::vector<discovery::Candidate>> FrameCandidates(
     const discovery::CandidateGenerator& generator, const Frame& frame,
     const CameraIntrinsics& intrinsics, const discovery::FrameContext& context,
@@ -123,7 +126,15 @@ struct SequenceOutput {
   std::vector<MemberCandidate> members;  // ordered by id
   uint64_t candidates = 0;
 };
-// `candidates` are consumed (their pixel lists move into the members).
+// Computes the features of options.features that candidates lack (FrameCandidates leaves out
+// the local FPFH) for those whose node probability under every top-level conjunct of
+// `local_theta` exceeds the CSG's p_min: under either cascade rule the CSG keeps no other
+// node, and node constraints read no FPFH.
+void ComputeNodeFeatures(std::span<discovery::Candidate> candidates,
+                         const discovery::BoundExpression& local_theta, const PipelineOptions& options);
+
+// `candidates` are consumed (their pixel lists move into the members); ComputeNodeFeatures
+// runs first.
 absl::StatusOr<SequenceOutput> RunSequence(std::vector<discovery::Candidate> candidates,
                                            const discovery::BoundExpression& local_theta,
                                            const PipelineOptions& options);

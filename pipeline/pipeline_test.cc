@@ -1,8 +1,12 @@
 #include "pipeline/pipeline.h"
 
+#include <set>
+
 #include <gtest/gtest.h>
 
+#include "dataset/open_dataset.h"
 #include "discovery/features.h"
+#include "discovery/registry.h"
 
 namespace lrod::pipeline {
 namespace {
@@ -43,10 +47,12 @@ TEST(FrameCandidates, DropsTheWorldCopyOnlyWhereCameraPointsRemain) {
       FrameCandidates(generator, Frame{}, CameraIntrinsics{}, {}, discovery::FeatureOptions::Local());
   ASSERT_TRUE(got.ok()) << got.status();
   ASSERT_EQ(got->size(), 2u);
-  // Features are computed first, from the world points.
+  // Features are computed first, from the world points; the local FPFH is left to RunSequence.
   for (const Candidate& c : *got) {
-    EXPECT_FALSE(c.features.fpfh_1cm.empty());
+    EXPECT_TRUE(c.features.fpfh_1cm.empty());
+    EXPECT_EQ(c.features.fpfh_1cm.voxel_size, 0.0f);
     EXPECT_FALSE(c.features.lab_histogram_6.empty());
+    EXPECT_TRUE(c.features.geometry_computed);
   }
   const Candidate& both = (*got)[0];
   EXPECT_TRUE(both.points_world.empty());
@@ -56,6 +62,72 @@ TEST(FrameCandidates, DropsTheWorldCopyOnlyWhereCameraPointsRemain) {
   // World points only: nothing to recompute them from, so they stay.
   const Candidate& world_only = (*got)[1];
   EXPECT_EQ(world_only.points_world, (*made)[1].points_world);
+}
+
+// RunSequence computes the local FPFH only for candidates that can pass the node constraints;
+// the partial models and every counter equal those of candidates that had it from the start.
+TEST(RunSequence, DeferredFpfhGivesTheSameLocalStep) {
+  auto dataset = OpenDataset("sim:kitchen?minutes=0.1&seed=2&width=320&height=240");
+  ASSERT_TRUE(dataset.ok()) << dataset.status();
+  const PipelineOptions options;
+  auto generator = discovery::CandidateGeneratorRegistry::Builtin().Create(options.candidate_generator,
+                                                                           options.generator_options);
+  ASSERT_TRUE(generator.ok()) << generator.status();
+  auto theta = discovery::BoundExpression::Parse(options.local.expression, discovery::ConstraintRegistry::Builtin(),
+                                                 options.local.constraint_options);
+  ASSERT_TRUE(theta.ok()) << theta.status();
+  std::vector<Candidate> deferred;
+  for (;;) {
+    auto next = (*dataset)->Next();
+    ASSERT_TRUE(next.ok()) << next.status();
+    if (!next->has_value()) break;
+    const Frame& frame = **next;
+    if (frame.index % 6 != 0) continue;  // one sequence of every 6th frame
+    discovery::FrameContext context;
+    context.frame_id = frame.index;
+    auto of_frame = FrameCandidates(**generator, frame, (*dataset)->intrinsics(), context, options.features);
+    ASSERT_TRUE(of_frame.ok()) << of_frame.status();
+    for (Candidate& c : *of_frame) deferred.push_back(std::move(c));
+  }
+  std::vector<Candidate> upfront = deferred;
+  for (Candidate& c : upfront) {
+    discovery::ComputeFeatures(c, options.features);
+    ASSERT_FALSE(c.features.fpfh_1cm.empty());
+  }
+  // Exactly the candidates no node conjunct rejects get the FPFH.
+  ComputeNodeFeatures(deferred, *theta, options);
+  size_t without = 0;
+  for (const Candidate& c : deferred) {
+    bool can_be_a_node = true;
+    for (const auto& conjunct : theta->Conjuncts()) {
+      can_be_a_node &= conjunct.NodeProbability(c, options.local.csg.p_min, nullptr) > options.local.csg.p_min;
+    }
+    EXPECT_EQ(c.features.fpfh_1cm.empty(), !can_be_a_node) << c.id;
+    without += c.features.fpfh_1cm.empty();
+  }
+  ASSERT_GT(without, 0u);  // something was skipped
+  ASSERT_LT(without, deferred.size());
+  std::set<uint64_t> with_fpfh;
+  for (const Candidate& c : deferred) {
+    if (!c.features.fpfh_1cm.empty()) with_fpfh.insert(c.id);
+  }
+
+  auto a = RunSequence(std::move(deferred), *theta, options);
+  auto b = RunSequence(std::move(upfront), *theta, options);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_FALSE(b->local.partial_models.empty());
+  for (const auto& pm : b->local.partial_models) {
+    for (uint64_t id : pm.candidate_ids) EXPECT_TRUE(with_fpfh.contains(id)) << id;
+  }
+  EXPECT_EQ(a->local.counters.ToJson(), b->local.counters.ToJson());
+  ASSERT_EQ(a->local.partial_models.size(), b->local.partial_models.size());
+  for (size_t k = 0; k < a->local.partial_models.size(); ++k) {
+    const auto& pa = a->local.partial_models[k];
+    const auto& pb = b->local.partial_models[k];
+    EXPECT_EQ(pa.id, pb.id);
+    EXPECT_EQ(pa.candidate_ids, pb.candidate_ids);
+    EXPECT_EQ(pa.model.points, pb.model.points);
+  }
 }
 
 }  // namespace
