@@ -1,6 +1,8 @@
 #include "discovery/features.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <exception>
 #include <functional>
@@ -33,6 +35,57 @@ uint64_t CellKey(const Eigen::Vector3f& p, float inverse_voxel) {
 
 bool Finite(const Eigen::Vector3f& p) { return p.allFinite(); }
 
+}  // namespace
+
+namespace internal {
+
+void SortByKeyThenIndex(std::vector<std::pair<uint64_t, uint32_t>>& cells) {
+  const size_t n = cells.size();
+  constexpr int kShift[3] = {42, 21, 0};
+  uint64_t lo[3] = {kCellMask, kCellMask, kCellMask}, hi[3] = {0, 0, 0};
+  for (const auto& cell : cells) {
+    for (int a = 0; a < 3; ++a) {
+      const uint64_t v = (cell.first >> kShift[a]) & kCellMask;
+      lo[a] = std::min(lo[a], v);
+      hi[a] = std::max(hi[a], v);
+    }
+  }
+  int bits[3] = {0, 0, 0};
+  for (int a = 0; a < 3 && n > 0; ++a) bits[a] = std::bit_width(hi[a] - lo[a]);
+  const int total = bits[0] + bits[1] + bits[2];
+  if (n < 64 || total > 32) {
+    std::sort(cells.begin(), cells.end());
+    return;
+  }
+  // Relative coordinates packed x-major keep the keys' order; a stable radix sort of the input,
+  // which is in index order, keeps the indices ascending within a key.
+  std::vector<uint32_t> packed(n);
+  for (size_t k = 0; k < n; ++k) {
+    const uint64_t key = cells[k].first;
+    uint32_t p = 0;
+    for (int a = 0; a < 3; ++a) {
+      p = (p << bits[a]) | static_cast<uint32_t>(((key >> kShift[a]) & kCellMask) - lo[a]);
+    }
+    packed[k] = p;
+  }
+  std::vector<uint32_t> order(n), next(n);
+  for (size_t k = 0; k < n; ++k) order[k] = static_cast<uint32_t>(k);
+  for (int shift = 0; shift < total; shift += 8) {
+    std::array<uint32_t, 257> start{};
+    for (uint32_t k : order) ++start[((packed[k] >> shift) & 0xFF) + 1];
+    for (int b = 0; b < 256; ++b) start[b + 1] += start[b];
+    for (uint32_t k : order) next[start[(packed[k] >> shift) & 0xFF]++] = k;
+    order.swap(next);
+  }
+  std::vector<std::pair<uint64_t, uint32_t>> sorted(n);
+  for (size_t k = 0; k < n; ++k) sorted[k] = cells[order[k]];
+  cells.swap(sorted);
+}
+
+}  // namespace internal
+
+namespace {
+
 // (key, point index) for every finite point, sorted by key then index.
 std::vector<std::pair<uint64_t, uint32_t>> SortedCells(std::span<const Eigen::Vector3f> points,
                                                        float voxel_size) {
@@ -42,7 +95,7 @@ std::vector<std::pair<uint64_t, uint32_t>> SortedCells(std::span<const Eigen::Ve
   for (size_t i = 0; i < points.size(); ++i) {
     if (Finite(points[i])) cells.emplace_back(CellKey(points[i], inverse_voxel), static_cast<uint32_t>(i));
   }
-  std::sort(cells.begin(), cells.end());
+  internal::SortByKeyThenIndex(cells);
   return cells;
 }
 
@@ -67,7 +120,7 @@ void PairsWithin(const std::vector<Eigen::Vector3f>& points, float radius,
   for (size_t i = 0; i < points.size(); ++i) {
     cells.emplace_back(CellKey(points[i], inverse), static_cast<uint32_t>(i));
   }
-  std::sort(cells.begin(), cells.end());
+  internal::SortByKeyThenIndex(cells);
   pairs.clear();
   // One cell at a time, against itself and the half of its 26 neighbours that follow it in key
   // order (columns (dx, dy) > (0, 0) lexicographically, and the cell above in its own column):

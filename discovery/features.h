@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -180,5 +181,14 @@ const CandidateFeatures& GeometryOf(const Candidate& c, CandidateFeatures& scrat
 // Pointers to the cached descriptors for a bin count / voxel size, or nullptr when absent.
 const std::vector<float>* CachedLabHistogram(const CandidateFeatures& f, int bins);
 const FpfhSet* CachedFpfh(const CandidateFeatures& f, float voxel_size);
+
+namespace internal {
+// Sorts (cell key, point index) pairs, given in ascending index order, by key then index: what
+// std::sort gives, faster. The keys of one candidate or model span few cells, so their three
+// 21-bit coordinates are re-packed relative to their minimum into at most 32 bits and radix
+// sorted, 8 bits a pass; wider spans (and small inputs) go to std::sort. For the voxel grids
+// and FPFH's neighbour search (features.cc), exposed for its test.
+void SortByKeyThenIndex(std::vector<std::pair<uint64_t, uint32_t>>& cells);
+}  // namespace internal
 
 }  // namespace lrod::discovery

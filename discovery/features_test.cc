@@ -449,5 +449,27 @@ TEST(FeatureOptions, JsonRoundTripAndPartialOverride) {
   EXPECT_TRUE(partial.lab_histogram_6);
 }
 
+// The radix path and the fallbacks give std::sort's order: keys spanning few cells (radix, with
+// duplicate keys whose indices must stay ascending), a wide span (std::sort), tiny inputs.
+TEST(SortByKeyThenIndex, EqualsStdSort) {
+  std::mt19937 rng(7);
+  auto key = [](uint64_t x, uint64_t y, uint64_t z) { return (x << 42) | (y << 21) | z; };
+  for (const uint64_t span : {uint64_t{1}, uint64_t{3}, uint64_t{40}, uint64_t{700}, uint64_t{1} << 20}) {
+    for (const size_t n : {size_t{0}, size_t{5}, size_t{63}, size_t{64}, size_t{3000}}) {
+      std::uniform_int_distribution<uint64_t> coordinate(0, span - 1);
+      const uint64_t base = (uint64_t{1} << 20) - span / 2;  // around the offset origin
+      std::vector<std::pair<uint64_t, uint32_t>> cells;
+      for (size_t i = 0; i < n; ++i) {
+        cells.emplace_back(key(base + coordinate(rng), base + coordinate(rng), base + coordinate(rng)),
+                           static_cast<uint32_t>(2 * i));  // ascending, not contiguous
+      }
+      auto expected = cells;
+      std::sort(expected.begin(), expected.end());
+      internal::SortByKeyThenIndex(cells);
+      EXPECT_EQ(cells, expected) << "span " << span << ", n " << n;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace lrod::discovery
