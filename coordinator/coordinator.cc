@@ -595,7 +595,6 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     t.set_stream_ordinal(p.ordinal);
     frames += p.frames;
     PutTaskLocked(t, batch);
-    job.task_ids.push_back(t.task_id());
     created.push_back(std::move(t));
   }
   r.set_frames(frames);
@@ -620,6 +619,7 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     return written;
   }
   for (auto& t : created) {
+    job.task_ids.push_back(t.task_id());
     queue_.push_back(t.task_id());
     tasks_[t.task_id()] = std::move(t);
   }

@@ -424,6 +424,33 @@ TEST_F(CoordinatorTest, FollowingJobTakesSequencesAsTheIngestClosesThem) {
   EXPECT_EQ(coordinator_->GetJob(plain)->state(), v1::JOB_STATE_SUCCEEDED);
 }
 
+// Following a stream whose sequences are all stored already (lrod run on a stream it ingested
+// before): its tasks are those of the stored sequences, once, and re-sending the stream ends
+// the following without adding any.
+TEST_F(CoordinatorTest, FollowingAStoredStreamTakesItsSequencesOnce) {
+  ASSERT_TRUE(IngestFrames(0, 700).ok());
+  const size_t sequences = Sequences().size();
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  auto job = coordinator_->SubmitJob(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_EQ(coordinator_->GetJob(*job)->tasks_total(), sequences);
+  EXPECT_EQ(coordinator_->GetJob(*job)->tasks_queued(), sequences);
+  auto again = IngestFrames(0, 700);
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->frames_duplicate(), 700u);
+  const v1::JobStatus s = *coordinator_->GetJob(*job);
+  EXPECT_TRUE(s.awaiting_streams().empty());
+  EXPECT_EQ(s.tasks_total(), sequences);
+  EXPECT_EQ(s.tasks_queued(), sequences);
+  CompleteAllTasks(Register());
+  coordinator_->RunPendingGlobalSteps();
+  const v1::JobStatus done = *coordinator_->GetJob(*job);
+  EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
+  EXPECT_EQ(done.tasks_done(), sequences);
+}
+
 TEST_F(CoordinatorTest, FollowNeedsASequencedExpression) {
   v1::SubmitJobRequest request;
   request.add_streams("s");
