@@ -296,8 +296,9 @@ void AddRunCommand(CLI::App& app) {
       "run",
       "Discover objects in an RGB-D stream on this machine: the coordinator and workers of the lrod "
       "service run inside this process over the store in --data-dir. The stream is ingested (motion "
-      "filter, sequences), a job runs candidates and the local CSG of every sequence in parallel, then "
-      "the global object CSG and the 3D models; objects persist in the store and accumulate over runs.\n"
+      "filter, sequences) while a job follows it: each sequence, once closed, gets its candidates, local "
+      "CSG and partial models (sequences in parallel); after the last one, the global object CSG and "
+      "the 3D models. Objects persist in the store and accumulate over runs.\n"
       "DATASET is a folder (TUM RGB-D, Open3D, 7-Scenes/3DMatch, PCD; detected) or a URI such as "
       "sim:kitchen?minutes=2&seed=3. `lrod eval`, `lrod objects ... --data-dir` read the store; "
       "--export writes the catalog and one PLY per object to a folder.");
