@@ -126,6 +126,29 @@ void PrintSummary(const nlohmann::json& j, const results::RunResults& r, const s
   std::printf("\nstored in %s (lrod objects list --data-dir %s)\n", data_dir.c_str(), data_dir.c_str());
 }
 
+// The newest unfinished job of the store that follows `stream` alone with this configuration.
+absl::StatusOr<std::optional<uint64_t>> FollowingJobToResume(const storage::Store& store, const std::string& stream,
+                                                            const nlohmann::json& config) {
+  std::optional<uint64_t> found;
+  absl::Status parse_error;
+  LROD_RETURN_IF_ERROR(store.Scan(storage::Table::kJobs, "", "", [&](std::string_view key, std::string_view value) {
+    absl::StatusOr<v1::JobRecord> job = coordinator::ParseRecord<v1::JobRecord>(value, "jobs", key);
+    if (!job.ok()) {
+      parse_error = job.status();
+      return false;
+    }
+    const bool unfinished = job->state() == v1::JOB_STATE_QUEUED || job->state() == v1::JOB_STATE_RUNNING;
+    const bool follows = job->streams_size() == 1 && job->streams(0) == stream &&
+                         job->awaiting_streams_size() == 1 && job->awaiting_streams(0) == stream;
+    if (unfinished && follows && nlohmann::json::parse(job->config_json(), nullptr, false) == config) {
+      found = job->job_id();  // keys ascend with the id: the newest wins
+    }
+    return true;
+  }));
+  LROD_RETURN_IF_ERROR(parse_error);
+  return found;
+}
+
 nlohmann::json EvaluationsJson(const discovery::ConstraintCounters& counters) {
   nlohmann::json out = nlohmann::json::object();
   for (const auto& [name, n] : counters.EvaluationsByName()) out[name] = n;
@@ -187,7 +210,16 @@ absl::Status Run(const RunArgs& args) {
     grpc::ClientContext context;
     return wire::FromGrpc(stub->SubmitJob(&context, submit, &submitted));
   };
-  if (sequenced) LROD_RETURN_IF_ERROR(submit_job());
+  // A run that was interrupted (Ctrl-C, a crash) left its job following this stream: this run's
+  // ingest resumes the stream and that job carries on, so the store gets one set of objects.
+  LROD_ASSIGN_OR_RETURN(std::optional<uint64_t> resumed,
+                        FollowingJobToResume(*store, stream, nlohmann::json(options)));
+  if (resumed.has_value()) {
+    submitted.set_job_id(*resumed);
+    spdlog::warn("resuming job {}, which an interrupted run left following stream {}", *resumed, stream);
+  } else if (sequenced) {
+    LROD_RETURN_IF_ERROR(submit_job());
+  }
   auto job_status = [&]() -> std::optional<v1::JobStatus> {
     grpc::ClientContext context;
     v1::JobRequest request;
@@ -214,7 +246,7 @@ absl::Status Run(const RunArgs& args) {
                    absl::StrFormat("ingest: %d frames, %d with images%s", p.frames_read, p.frames_with_images, job));
       });
   if (!ingest_reply.ok()) {
-    if (sequenced) {  // the job would wait for the rest of the stream
+    if (sequenced || resumed.has_value()) {  // the job would wait for the rest of the stream
       grpc::ClientContext context;
       v1::JobRequest request;
       request.set_job_id(submitted.job_id());
@@ -225,7 +257,7 @@ absl::Status Run(const RunArgs& args) {
   }
   const v1::IngestReply& ingested = *ingest_reply;
   const double ingest_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  if (!sequenced) LROD_RETURN_IF_ERROR(submit_job());
+  if (!sequenced && !resumed.has_value()) LROD_RETURN_IF_ERROR(submit_job());
 
   v1::JobStatus status;
   {

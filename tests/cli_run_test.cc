@@ -133,6 +133,26 @@ TEST(CliRun, FailedIngestCancelsItsJob) {
   fs::remove_all(store);
 }
 
+// A run killed during its ingest (kill -9: nothing to clean up) left its job following the
+// stream; the next run resumes the ingest and that job, and the store ends up with the objects
+// of one uninterrupted run.
+TEST(CliRun, KilledRunIsResumedByTheNext) {
+  constexpr char kLonger[] = "'sim:kitchen?minutes=1&seed=3'";
+  const fs::path clean = FreshDir("clean"), cut = FreshDir("cut");
+  const auto whole = RunCommand(LrodBinary() + " run " + kLonger + " --json --data-dir " + clean.string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  const auto killed = RunCommand("timeout -s KILL 2 " + LrodBinary() + " run " + kLonger + " --json --data-dir " +
+                                 cut.string());
+  ASSERT_NE(killed.exit_code, 0) << "the run finished within 2 s: nothing was interrupted";
+  const auto resumed = RunCommand(LrodBinary() + " run " + kLonger + " --json --data-dir " + cut.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(nlohmann::json::parse(resumed.out)["job_id"], 1);
+  EXPECT_NE(resumed.err.find("resuming job 1"), std::string::npos) << resumed.err;
+  EXPECT_EQ(Objects(cut), Objects(clean));
+  fs::remove_all(clean);
+  fs::remove_all(cut);
+}
+
 TEST(CliRun, PrintConfigShowsThePapersDefaults) {
   const auto r = RunCommand(LrodBinary() + " run --print-config");
   ASSERT_EQ(r.exit_code, 0) << r.err;
