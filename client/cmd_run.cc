@@ -126,9 +126,20 @@ void PrintSummary(const nlohmann::json& j, const results::RunResults& r, const s
   std::printf("\nstored in %s (lrod objects list --data-dir %s)\n", data_dir.c_str(), data_dir.c_str());
 }
 
-// The newest unfinished job of the store that follows `stream` alone with this configuration.
+// A configuration as it decides results: without the thread counts, which never change them.
+nlohmann::json WithoutThreads(nlohmann::json config) {
+  if (config.is_object()) {
+    config.erase("threads");
+    if (config.contains("global") && config["global"].is_object()) config["global"].erase("threads");
+  }
+  return config;
+}
+
+// The newest unfinished job of the store that follows `stream` alone with this configuration
+// (thread counts aside).
 absl::StatusOr<std::optional<uint64_t>> FollowingJobToResume(const storage::Store& store, const std::string& stream,
                                                             const nlohmann::json& config) {
+  const nlohmann::json wanted = WithoutThreads(config);
   std::optional<uint64_t> found;
   absl::Status parse_error;
   LROD_RETURN_IF_ERROR(store.Scan(storage::Table::kJobs, "", "", [&](std::string_view key, std::string_view value) {
@@ -140,7 +151,7 @@ absl::StatusOr<std::optional<uint64_t>> FollowingJobToResume(const storage::Stor
     const bool unfinished = job->state() == v1::JOB_STATE_QUEUED || job->state() == v1::JOB_STATE_RUNNING;
     const bool follows = job->streams_size() == 1 && job->streams(0) == stream &&
                          job->awaiting_streams_size() == 1 && job->awaiting_streams(0) == stream;
-    if (unfinished && follows && nlohmann::json::parse(job->config_json(), nullptr, false) == config) {
+    if (unfinished && follows && WithoutThreads(nlohmann::json::parse(job->config_json(), nullptr, false)) == wanted) {
       found = job->job_id();  // keys ascend with the id: the newest wins
     }
     return true;
@@ -246,7 +257,8 @@ absl::Status Run(const RunArgs& args) {
                    absl::StrFormat("ingest: %d frames, %d with images%s", p.frames_read, p.frames_with_images, job));
       });
   if (!ingest_reply.ok()) {
-    if (sequenced || resumed.has_value()) {  // the job would wait for the rest of the stream
+    if (sequenced || resumed.has_value()) {
+      // The job still awaits the stream; the next run of it would be taken for its rest.
       grpc::ClientContext context;
       v1::JobRequest request;
       request.set_job_id(submitted.job_id());

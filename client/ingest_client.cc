@@ -223,7 +223,13 @@ absl::StatusOr<v1::IngestReply> IngestDataset(
                                                options.stream, " after ", report.frames_sent,
                                                " frames"));
   }
-  // Close normally, so what was sent before a local error is committed too.
+  // What was sent before a local error is committed too, but the stream is not complete: say
+  // so, so that its open sequence stays open and jobs following it keep waiting.
+  if (!local_error.ok()) {
+    v1::IngestRequest abandon;
+    abandon.set_abandon(true);
+    (void)writer->Write(abandon);
+  }
   writer->WritesDone();
   const absl::Status server = wire::FromGrpc(writer->Finish());
   if (!local_error.ok()) {

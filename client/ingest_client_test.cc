@@ -288,10 +288,11 @@ TEST_F(IngestTest, ADatasetErrorNamesTheFrameAndWhatCameBeforeIsCommitted) {
   ASSERT_FALSE(reply.ok());
   EXPECT_EQ(reply.status().code(), absl::StatusCode::kDataLoss);
   EXPECT_EQ(std::string(reply.status().message()), "fake/depth_6.png (frame 6): truncated PNG");
-  // The call was closed normally after frames 0..5: the coordinator committed them.
+  // Frames 0..5 went out, then the marker that the stream broke off (not finished).
   const auto messages = service_.TakeMessages();
-  ASSERT_EQ(messages.size(), 7u);
-  EXPECT_EQ(messages.back().frame().index(), 5u);
+  ASSERT_EQ(messages.size(), 8u);
+  EXPECT_EQ(messages[6].frame().index(), 5u);
+  EXPECT_EQ(messages.back().item_case(), v1::IngestRequest::kAbandon);
 }
 
 TEST(IngestClientOptions, ValidateNamesTheField) {

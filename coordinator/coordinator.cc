@@ -240,7 +240,8 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     if (!status.ok()) return status;
     if (!closed_since_commit_ && !finished) return status;
     closed_since_commit_ = false;
-    return owner_->IngestCommitted(record_.name(), finished);
+    owner_->IngestCommitted(record_.name(), finished);
+    return status;
   }
 
   Coordinator* const owner_;
@@ -417,7 +418,9 @@ absl::Status Coordinator::Recover() {
     const std::vector<std::string> awaiting(job.record.awaiting_streams().begin(),
                                             job.record.awaiting_streams().end());
     for (const std::string& stream : awaiting) {
-      LROD_RETURN_IF_ERROR(FollowIngestLocked(job, stream, /*finished=*/false));
+      if (absl::Status s = FollowIngestLocked(job, stream, /*finished=*/false); !s.ok()) {
+        spdlog::warn("job {} following stream '{}': {}", id, stream, std::string(s.message()));  // not fatal
+      }
     }
     MaybeScheduleGlobalLocked(job);
   }
@@ -455,7 +458,9 @@ v1::JobStatus Coordinator::StatusLocked(const JobState& job) const {
   s.set_objects(r.objects());
   s.set_frames(r.frames());
   s.set_global_seconds(r.global_seconds());
-  for (const auto& stream : r.awaiting_streams()) s.add_awaiting_streams(stream);
+  if (!Finished(r.state())) {
+    for (const auto& stream : r.awaiting_streams()) s.add_awaiting_streams(stream);
+  }
   for (uint64_t id : job.task_ids) {
     const v1::TaskRecord& t = tasks_.at(id);
     // One task per sequence, or one over all of a stream's sequences for `visual`.
@@ -710,19 +715,18 @@ absl::Status Coordinator::FollowIngestLocked(JobState& job, const std::string& s
   return absl::OkStatus();
 }
 
-absl::Status Coordinator::IngestCommitted(const std::string& stream, bool finished) {
+void Coordinator::IngestCommitted(const std::string& stream, bool finished) {
   std::lock_guard<std::mutex> lock(mu_);
-  absl::Status first_error;
   for (auto& [id, job] : jobs_) {
     if (Finished(job.record.state())) continue;
     const auto& awaiting = job.record.awaiting_streams();
     if (std::find(awaiting.begin(), awaiting.end(), stream) == awaiting.end()) continue;
-    absl::Status s = FollowIngestLocked(job, stream, finished);
-    if (!s.ok() && first_error.ok()) {
-      first_error = absl::Status(s.code(), absl::StrCat("job ", id, " following stream '", stream, "': ", s.message()));
+    // The frames are stored whatever happens here: the ingest does not fail for a job. The job
+    // keeps awaiting the stream; its next commit, or Recover, tries again.
+    if (absl::Status s = FollowIngestLocked(job, stream, finished); !s.ok()) {
+      spdlog::warn("job {} following stream '{}': {}", id, stream, std::string(s.message()));
     }
   }
-  return first_error;
 }
 
 absl::StatusOr<v1::JobStatus> Coordinator::GetJob(uint64_t job_id) const {

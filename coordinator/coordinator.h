@@ -35,7 +35,8 @@ struct CoordinatorOptions {
   // Retry budget per task when a job does not set one: expired leases plus failed attempts.
   // Default 3. Must be >= 1.
   uint32_t default_max_attempts = 3;
-  // Frames per durable write during ingest (one WriteBatch, one fsync). Default 16. >= 1.
+  // Frames per durable write during ingest (one WriteBatch, one fsync); a closed sequence is
+  // written at once too. Default 16. >= 1.
   int ingest_batch_frames = 16;
   // What LeaseTask tells an idle worker to wait before asking again. Default 200 ms. >= 1.
   uint32_t idle_retry_ms = 200;
@@ -146,7 +147,8 @@ class Coordinator {
   // awaiting `stream`. Nothing changes when the write fails.
   absl::Status FollowIngestLocked(JobState& job, const std::string& stream, bool finished);
   // An ingest of `stream` committed closed sequences, or `finished`: the jobs following it.
-  absl::Status IngestCommitted(const std::string& stream, bool finished);
+  // Their failures are logged, never the ingest's.
+  void IngestCommitted(const std::string& stream, bool finished);
   absl::Status RunGlobalStep(uint64_t job_id);
   void ReaperLoop();
   void GlobalLoop();

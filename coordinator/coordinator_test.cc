@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "coordinator/records.h"
+#include "coordinator/service.h"
 #include "discovery/global_step.h"
 #include "proto/convert.h"
 
@@ -449,6 +450,49 @@ TEST_F(CoordinatorTest, FollowingAStoredStreamTakesItsSequencesOnce) {
   const v1::JobStatus done = *coordinator_->GetJob(*job);
   EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED) << done.error();
   EXPECT_EQ(done.tasks_done(), sequences);
+}
+
+// Through the gRPC service: an ingest that ends with the abandon marker (the client could not
+// read the rest of its stream) stores its frames but leaves the following job waiting; one that
+// closes normally ends the following.
+TEST_F(CoordinatorTest, AbandonedIngestKeepsAFollowingJobWaiting) {
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  auto job = coordinator_->SubmitJob(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  auto server = StartServer(coordinator_.get(), "");
+  ASSERT_TRUE(server.ok()) << server.status();
+  auto stub = v1::Coordinator::NewStub(server->InProcessChannel());
+  auto send = [&](uint64_t end, bool abandon) {
+    grpc::ClientContext context;
+    v1::IngestReply reply;
+    auto writer = stub->Ingest(&context, &reply);
+    v1::IngestRequest header;
+    *header.mutable_header() = Header();
+    EXPECT_TRUE(writer->Write(header));
+    for (uint64_t i = 0; i < end; ++i) {
+      v1::IngestRequest frame;
+      *frame.mutable_frame() = DriveFrame(i);
+      EXPECT_TRUE(writer->Write(frame));
+    }
+    if (abandon) {
+      v1::IngestRequest marker;
+      marker.set_abandon(true);
+      EXPECT_TRUE(writer->Write(marker));
+    }
+    writer->WritesDone();
+    return writer->Finish();
+  };
+  ASSERT_TRUE(send(400, /*abandon=*/true).ok());
+  v1::JobStatus waiting = *coordinator_->GetJob(*job);
+  EXPECT_THAT(waiting.awaiting_streams(), ::testing::ElementsAre("s"));
+  EXPECT_EQ(waiting.tasks_total(), 1u);  // the sequence closed at frame 300; the next stays open
+  ASSERT_TRUE(send(700, /*abandon=*/false).ok());
+  const v1::JobStatus released = *coordinator_->GetJob(*job);
+  EXPECT_TRUE(released.awaiting_streams().empty());
+  EXPECT_EQ(released.tasks_total(), Sequences().size());
+  server->Shutdown(1000);
 }
 
 TEST_F(CoordinatorTest, FollowNeedsASequencedExpression) {

@@ -34,6 +34,9 @@ grpc::Status CoordinatorService::Ingest(grpc::ServerContext* context,
       coordinator_->StartIngest(request.header());
   if (!session.ok()) return ToGrpc(session.status());
   while (reader->Read(&request)) {
+    if (request.item_case() == v1::IngestRequest::kAbandon) {
+      return ToGrpc((*session)->Abandon());
+    }
     if (!request.has_frame()) {
       (void)(*session)->Abandon();
       return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, "a second header in one ingest stream");

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/support/child_process.h"
 #include "tests/support/run_command.h"
 
 namespace lrod {
@@ -134,23 +135,31 @@ TEST(CliRun, FailedIngestCancelsItsJob) {
 }
 
 // A run killed during its ingest (kill -9: nothing to clean up) left its job following the
-// stream; the next run resumes the ingest and that job, and the store ends up with the objects
-// of one uninterrupted run.
+// stream; the next run (other thread count, same configuration) resumes the ingest and that
+// job, and the store ends up with the objects of one uninterrupted run.
 TEST(CliRun, KilledRunIsResumedByTheNext) {
-  constexpr char kLonger[] = "'sim:kitchen?minutes=1&seed=3'";
-  const fs::path clean = FreshDir("clean"), cut = FreshDir("cut");
-  const auto whole = RunCommand(LrodBinary() + " run " + kLonger + " --json --data-dir " + clean.string());
+  constexpr char kLonger[] = "sim:kitchen?minutes=1&seed=3";
+  const fs::path clean = FreshDir("clean"), cut = FreshDir("cut"), log = FreshDir("killed.log");
+  const auto whole = RunCommand(LrodBinary() + " run '" + kLonger + "' --json --data-dir " + clean.string());
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
-  const auto killed = RunCommand("timeout -s KILL 2 " + LrodBinary() + " run " + kLonger + " --json --data-dir " +
-                                 cut.string());
-  ASSERT_NE(killed.exit_code, 0) << "the run finished within 2 s: nothing was interrupted";
-  const auto resumed = RunCommand(LrodBinary() + " run " + kLonger + " --json --data-dir " + cut.string());
+  {
+    testing::ChildProcess killed;
+    ASSERT_TRUE(killed.Start({LrodBinary(), "run", kLonger, "--verbose", "--data-dir", cut.string()}, log));
+    // The job has taken its first sequence: the ingest is a few seconds from its end.
+    ASSERT_TRUE(killed.WaitForLog("more tasks from the ingest", std::chrono::seconds(120)).has_value())
+        << killed.Log();
+    killed.Kill(SIGKILL);
+    ASSERT_TRUE(killed.Wait(std::chrono::seconds(30)).has_value());
+    ASSERT_EQ(killed.Log().find("global step begins"), std::string::npos) << "killed too late";
+  }
+  const auto resumed = RunCommand(LrodBinary() + " run '" + kLonger + "' --threads 1 --json --data-dir " + cut.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(resumed.out)["job_id"], 1);
   EXPECT_NE(resumed.err.find("resuming job 1"), std::string::npos) << resumed.err;
   EXPECT_EQ(Objects(cut), Objects(clean));
   fs::remove_all(clean);
   fs::remove_all(cut);
+  fs::remove(log);
 }
 
 TEST(CliRun, PrintConfigShowsThePapersDefaults) {
