@@ -647,9 +647,14 @@ absl::Status Coordinator::CoverClosedSequencesLocked(JobState& job, const std::s
   for (const v1::TaskRecord& t : created) {
     if (t.stream() == stream) covered.insert(t.sequence_ids().begin(), t.sequence_ids().end());
   }
+  // A stream closes its sequences in id order, so those not covered yet come after the last
+  // covered one: each close reads only the stream's newest sequences, not all of them.
+  const uint64_t first = covered.empty() ? 0 : *covered.rbegin() + 1;
+  const std::string prefix = keys::SequencePrefix(stream);
   absl::Status parse_error;
-  LROD_RETURN_IF_ERROR(store_->ScanPrefix(
-      Table::kSequences, keys::SequencePrefix(stream), [&](std::string_view key, std::string_view value) {
+  LROD_RETURN_IF_ERROR(store_->Scan(
+      Table::kSequences, keys::Sequence(stream, first), "", [&](std::string_view key, std::string_view value) {
+        if (key.substr(0, prefix.size()) != prefix) return false;
         absl::StatusOr<v1::SequenceRecord> seq = ParseRecord<v1::SequenceRecord>(value, "sequences", key);
         if (!seq.ok()) {
           parse_error = seq.status();
