@@ -119,6 +119,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
   }
 
   absl::Status Add(const v1::FrameData& frame) override {
+    if (!broken_.ok()) return broken_;
     ++received_;
     if (frame.index() < record_.next_index()) {
       ++duplicate_;
@@ -193,6 +194,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
   }
 
   absl::StatusOr<v1::IngestReply> Finish() override {
+    if (!broken_.ok()) return broken_;
     CloseOpenSequence();
     // The next ingest into this stream starts a sequence of its own.
     sequencer_.StartNewSequence();
@@ -208,7 +210,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     return reply;
   }
 
-  absl::Status Abandon() override { return Commit(); }
+  absl::Status Abandon() override { return broken_.ok() ? Commit() : broken_; }
 
  private:
   void CloseOpenSequence() {
@@ -237,7 +239,14 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     absl::Status status = owner_->store_->Write(batch_);
     batch_ = WriteBatch();
     pending_frames_ = 0;
-    if (!status.ok()) return status;
+    if (!status.ok()) {
+      // The frames of the lost batch are counted in record_ already: writing it later would
+      // mark them stored, and a re-sent stream would skip them as duplicates. The session ends
+      // here; a new ingest resumes from what the store holds.
+      broken_ = absl::Status(status.code(), absl::StrCat("storing the ingest of stream '", record_.name(),
+                                                         "' failed: ", status.message()));
+      return broken_;
+    }
     if (!closed_since_commit_ && !finished) return status;
     closed_since_commit_ = false;
     owner_->IngestCommitted(record_.name(), finished);
@@ -253,6 +262,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
   WriteBatch batch_;
   int pending_frames_ = 0;
   bool closed_since_commit_ = false;
+  absl::Status broken_;  // a durable write failed: nothing more is written
   uint64_t received_ = 0, duplicate_ = 0, kept_ = 0, closed_ = 0;
 };
 

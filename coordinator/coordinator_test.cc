@@ -229,6 +229,106 @@ TEST_F(CoordinatorTest, WrongImageSizeIsRefused) {
 
 // Raw frames are vetted by their byte counts: a whole frame is stored, a short one refused
 // with DecodeFrame's message, naming the frame.
+// A store whose next `fail` writes fail (a full disk, an I/O error), over another store.
+class FailingStore final : public storage::Store {
+ public:
+  explicit FailingStore(storage::Store* inner) : inner_(inner) {}
+  absl::Status Write(const storage::WriteBatch& batch, const storage::WriteOptions& options) override {
+    bool tasks = false;
+    for (const auto& op : batch.ops()) tasks |= op.table == storage::Table::kTasks;
+    if (fail > 0 || (fail_task_writes && tasks)) {
+      if (fail > 0) --fail;
+      return absl::UnavailableError("disk full (test)");
+    }
+    return inner_->Write(batch, options);
+  }
+  absl::StatusOr<std::optional<std::string>> Get(storage::Table table, std::string_view key) const override {
+    return inner_->Get(table, key);
+  }
+  absl::Status Scan(storage::Table table, std::string_view begin, std::string_view end,
+                    const storage::ScanVisitor& visit) const override {
+    return inner_->Scan(table, begin, end, visit);
+  }
+  absl::Status Flush() override { return inner_->Flush(); }
+  int fail = 0;                   // fail the next `fail` writes
+  bool fail_task_writes = false;  // fail every write that touches the tasks table
+
+ private:
+  storage::Store* inner_;
+};
+
+// An ingest whose durable write fails ends there: nothing later (Abandon) may store a stream
+// record that counts the lost frames, so sending the stream again stores them and the
+// sequences equal an uninterrupted ingest's.
+TEST_F(CoordinatorTest, AFailedWriteLosesNoFrameOfAResentStream) {
+  ASSERT_TRUE(IngestFrames(0, 400, "whole").ok());
+  FailingStore failing(store_.get());
+  coordinator_.reset();
+  CoordinatorOptions options;
+  options.background_threads = false;
+  auto c = Coordinator::Open(&failing, &clock_, options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  {
+    auto session = (*c)->StartIngest(Header("cut"));
+    ASSERT_TRUE(session.ok());
+    absl::Status failed;
+    for (uint64_t i = 0; i < 400 && failed.ok(); ++i) {
+      if (i == 150) failing.fail = 1;  // the commit after frame 150 (16 kept frames) fails
+      failed = (*session)->Add(DriveFrame(i));
+    }
+    EXPECT_EQ(failed.code(), absl::StatusCode::kUnavailable);
+    EXPECT_THAT(std::string(failed.message()), HasSubstr("storing the ingest of stream 'cut' failed"));
+    EXPECT_EQ((*session)->Abandon().code(), absl::StatusCode::kUnavailable);  // writes nothing
+  }
+  auto session = (*c)->StartIngest(Header("cut"));
+  ASSERT_TRUE(session.ok());
+  for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
+  ASSERT_TRUE((*session)->Finish().ok());
+  session->reset();
+  c->reset();
+  Reopen();
+  const auto whole = Sequences("whole");
+  auto cut = Sequences("cut");
+  ASSERT_EQ(cut.size(), whole.size());
+  for (size_t i = 0; i < cut.size(); ++i) {
+    cut[i].set_stream("whole");
+    EXPECT_EQ(cut[i].SerializeAsString(), whole[i].SerializeAsString()) << "sequence " << i;
+  }
+}
+
+// The ingest stored a closed sequence but the following job's task for it could not be
+// written (as after a crash between the two writes): the ingest goes on, the job keeps
+// awaiting, and the coordinator's recovery gives the job its task.
+TEST_F(CoordinatorTest, RecoveryGivesAFollowingJobTheTasksItMissed) {
+  FailingStore failing(store_.get());
+  coordinator_.reset();
+  CoordinatorOptions options;
+  options.background_threads = false;
+  auto c = Coordinator::Open(&failing, &clock_, options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  auto job = (*c)->SubmitJob(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  failing.fail_task_writes = true;
+  {
+    auto session = (*c)->StartIngest(Header());
+    ASSERT_TRUE(session.ok());
+    for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
+    ASSERT_TRUE((*session)->Abandon().ok());
+  }
+  ASSERT_EQ(Sequences().front().closed(), true);
+  EXPECT_EQ((*c)->GetJob(*job)->tasks_total(), 0u);
+  EXPECT_THAT((*c)->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  c->reset();
+  Reopen();  // over the same store, every write working
+  const v1::JobStatus recovered = *coordinator_->GetJob(*job);
+  EXPECT_EQ(recovered.tasks_total(), 1u);
+  EXPECT_EQ(recovered.tasks_queued(), 1u);
+  EXPECT_THAT(recovered.awaiting_streams(), ::testing::ElementsAre("s"));
+}
+
 TEST_F(CoordinatorTest, RawFramesAreCheckedByTheirSizes) {
   auto session = coordinator_->StartIngest(Header());
   ASSERT_TRUE(session.ok());
