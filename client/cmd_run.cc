@@ -209,12 +209,11 @@ absl::Status Run(const RunArgs& args) {
   // A sequenced expression gets its job before the ingest, following it: each sequence is
   // worked on as soon as it is closed, while the next ones are read (the paper ran candidate
   // generation alongside data acquisition). `visual` compares the whole stream: after it.
-  bool sequenced = false;
-  {
-    auto local = discovery::BoundExpression::Parse(options.local.expression, discovery::ConstraintRegistry::Builtin(),
-                                                   options.local.constraint_options);
-    for (const auto& name : discovery::NamesIn(local->expr())) sequenced |= name == "seq";
-  }
+  LROD_ASSIGN_OR_RETURN(discovery::BoundExpression local_theta,
+                        discovery::BoundExpression::Parse(options.local.expression,
+                                                          discovery::ConstraintRegistry::Builtin(),
+                                                          options.local.constraint_options));
+  const bool sequenced = pipeline::ExpressionUsesSeq(local_theta);
   submit.set_follow(sequenced);
   v1::SubmitJobReply submitted;
   auto submit_job = [&]() -> absl::Status {

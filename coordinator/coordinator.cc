@@ -512,10 +512,10 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
   if (!request.constraints().empty()) options.local.expression = request.constraints();
   if (!request.global_constraints().empty()) options.global.expression = request.global_constraints();
   const auto& registry = discovery::ConstraintRegistry::Builtin();
+  auto local = discovery::BoundExpression::Parse(options.local.expression, registry,
+                                                 options.local.constraint_options);
+  if (!local.ok()) return absl::InvalidArgumentError(absl::StrCat("constraints: ", local.status().message()));
   {
-    auto local = discovery::BoundExpression::Parse(options.local.expression, registry,
-                                                   options.local.constraint_options);
-    if (!local.ok()) return absl::InvalidArgumentError(absl::StrCat("constraints: ", local.status().message()));
     auto global = discovery::BoundExpression::Parse(options.global.expression, registry,
                                                     options.global.constraint_options);
     if (!global.ok()) {
@@ -526,12 +526,7 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
 
   // The closed sequences of every stream, in stream order then sequence order: one task each,
   // or one task per stream when the local expression does not sequence (e.g. `visual`).
-  bool sequenced = false;
-  {
-    auto local = discovery::BoundExpression::Parse(options.local.expression, registry,
-                                                   options.local.constraint_options);
-    for (const auto& name : discovery::NamesIn(local->expr())) sequenced |= name == "seq";
-  }
+  const bool sequenced = pipeline::ExpressionUsesSeq(*local);
   if (request.follow() && !sequenced) {
     return absl::InvalidArgumentError(absl::StrCat(
         "follow needs a sequenced local expression (with seq); '", options.local.expression,
@@ -633,17 +628,23 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     meta_.set_next_task_id(first_task_id);
     return written;
   }
-  for (auto& t : created) {
-    job.task_ids.push_back(t.task_id());
-    queue_.push_back(t.task_id());
-    tasks_[t.task_id()] = std::move(t);
-  }
-  spdlog::info("job {}: {} tasks over {} kept frames of {}{}", job_id, created.size(), job.record.frames(),
+  const size_t num_created = created.size();
+  QueueStoredTasksLocked(job, created);
+  spdlog::info("job {}: {} tasks over {} kept frames of {}{}", job_id, num_created, job.record.frames(),
                absl::StrJoin(request.streams(), ","), request.follow() ? ", following their ingest" : "");
   JobState& stored = jobs_[job_id] = std::move(job);
   MaybeScheduleGlobalLocked(stored);
   changed_.notify_all();
   return job_id;
+}
+
+void Coordinator::QueueStoredTasksLocked(JobState& job, std::vector<v1::TaskRecord>& created) {
+  for (auto& t : created) {
+    job.task_ids.push_back(t.task_id());
+    queue_.push_back(t.task_id());
+    tasks_[t.task_id()] = std::move(t);
+  }
+  created.clear();
 }
 
 absl::Status Coordinator::CoverClosedSequencesLocked(JobState& job, const std::string& stream,
@@ -717,14 +718,10 @@ absl::Status Coordinator::FollowIngestLocked(JobState& job, const std::string& s
     meta_.set_next_task_id(first_task_id);
     return written;
   }
-  for (auto& t : created) {
-    job.task_ids.push_back(t.task_id());
-    queue_.push_back(t.task_id());
-    tasks_[t.task_id()] = std::move(t);
-  }
   if (!created.empty()) {
     spdlog::info("job {}: {} more tasks from the ingest of {}", job.record.job_id(), created.size(), stream);
   }
+  QueueStoredTasksLocked(job, created);
   MaybeScheduleGlobalLocked(job);
   changed_.notify_all();
   return absl::OkStatus();

@@ -143,6 +143,8 @@ class Coordinator {
   // (neither stored nor queued yet), counted in the job's record.
   absl::Status CoverClosedSequencesLocked(JobState& job, const std::string& stream, uint32_t ordinal,
                                           storage::WriteBatch& batch, std::vector<v1::TaskRecord>& created);
+  // Tasks of `job` just written to the store: into its task list and the queue (moved out).
+  void QueueStoredTasksLocked(JobState& job, std::vector<v1::TaskRecord>& created);
   // Stores and queues the tasks CoverClosedSequencesLocked finds; with `finished`, the job stops
   // awaiting `stream`. Nothing changes when the write fails.
   absl::Status FollowIngestLocked(JobState& job, const std::string& stream, bool finished);

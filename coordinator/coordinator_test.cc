@@ -98,6 +98,26 @@ class CoordinatorTest : public ::testing::Test {
     return out;
   }
 
+  // Stream `a`'s stored sequences equal stream `b`'s, but for the stream's name.
+  void ExpectSameSequences(const std::string& a, const std::string& b) {
+    auto got = Sequences(a);
+    const auto want = Sequences(b);
+    ASSERT_EQ(got.size(), want.size());
+    for (size_t i = 0; i < got.size(); ++i) {
+      got[i].set_stream(b);
+      EXPECT_EQ(got[i].SerializeAsString(), want[i].SerializeAsString()) << "sequence " << i;
+    }
+  }
+
+  // A coordinator like Reopen's over another store (e.g. one that fails writes).
+  std::unique_ptr<Coordinator> OpenOver(storage::Store* store) {
+    CoordinatorOptions options;
+    options.background_threads = false;
+    auto c = Coordinator::Open(store, &clock_, options);
+    EXPECT_TRUE(c.ok()) << c.status();
+    return c.ok() ? std::move(*c) : nullptr;
+  }
+
   v1::WorkerIdentity Register() {
     auto reply = coordinator_->RegisterWorker({});
     EXPECT_TRUE(reply.ok());
@@ -193,13 +213,7 @@ TEST_F(CoordinatorTest, ResumedIngestEqualsUninterrupted) {
   auto resumed = IngestFrames(0, 400, "cut");
   ASSERT_TRUE(resumed.ok()) << resumed.status();
   EXPECT_EQ(resumed->frames_duplicate(), 173u);
-  const auto whole = Sequences("whole");
-  auto cut = Sequences("cut");
-  ASSERT_EQ(cut.size(), whole.size());
-  for (size_t i = 0; i < cut.size(); ++i) {
-    cut[i].set_stream("whole");
-    EXPECT_EQ(cut[i].SerializeAsString(), whole[i].SerializeAsString()) << "sequence " << i;
-  }
+  ExpectSameSequences("cut", "whole");
 }
 
 TEST_F(CoordinatorTest, KeptFrameWithoutImagesIsRefusedNamingIt) {
@@ -264,12 +278,10 @@ TEST_F(CoordinatorTest, AFailedWriteLosesNoFrameOfAResentStream) {
   ASSERT_TRUE(IngestFrames(0, 400, "whole").ok());
   FailingStore failing(store_.get());
   coordinator_.reset();
-  CoordinatorOptions options;
-  options.background_threads = false;
-  auto c = Coordinator::Open(&failing, &clock_, options);
-  ASSERT_TRUE(c.ok()) << c.status();
+  std::unique_ptr<Coordinator> c = OpenOver(&failing);
+  ASSERT_NE(c, nullptr);
   {
-    auto session = (*c)->StartIngest(Header("cut"));
+    auto session = c->StartIngest(Header("cut"));
     ASSERT_TRUE(session.ok());
     absl::Status failed;
     for (uint64_t i = 0; i < 400 && failed.ok(); ++i) {
@@ -280,20 +292,14 @@ TEST_F(CoordinatorTest, AFailedWriteLosesNoFrameOfAResentStream) {
     EXPECT_THAT(std::string(failed.message()), HasSubstr("storing the ingest of stream 'cut' failed"));
     EXPECT_EQ((*session)->Abandon().code(), absl::StatusCode::kUnavailable);  // writes nothing
   }
-  auto session = (*c)->StartIngest(Header("cut"));
+  auto session = c->StartIngest(Header("cut"));
   ASSERT_TRUE(session.ok());
   for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
   ASSERT_TRUE((*session)->Finish().ok());
   session->reset();
-  c->reset();
+  c.reset();
   Reopen();
-  const auto whole = Sequences("whole");
-  auto cut = Sequences("cut");
-  ASSERT_EQ(cut.size(), whole.size());
-  for (size_t i = 0; i < cut.size(); ++i) {
-    cut[i].set_stream("whole");
-    EXPECT_EQ(cut[i].SerializeAsString(), whole[i].SerializeAsString()) << "sequence " << i;
-  }
+  ExpectSameSequences("cut", "whole");
 }
 
 // The ingest stored a closed sequence but the following job's task for it could not be
@@ -302,26 +308,24 @@ TEST_F(CoordinatorTest, AFailedWriteLosesNoFrameOfAResentStream) {
 TEST_F(CoordinatorTest, RecoveryGivesAFollowingJobTheTasksItMissed) {
   FailingStore failing(store_.get());
   coordinator_.reset();
-  CoordinatorOptions options;
-  options.background_threads = false;
-  auto c = Coordinator::Open(&failing, &clock_, options);
-  ASSERT_TRUE(c.ok()) << c.status();
+  std::unique_ptr<Coordinator> c = OpenOver(&failing);
+  ASSERT_NE(c, nullptr);
   v1::SubmitJobRequest request;
   request.add_streams("s");
   request.set_follow(true);
-  auto job = (*c)->SubmitJob(request);
+  auto job = c->SubmitJob(request);
   ASSERT_TRUE(job.ok()) << job.status();
   failing.fail_task_writes = true;
   {
-    auto session = (*c)->StartIngest(Header());
+    auto session = c->StartIngest(Header());
     ASSERT_TRUE(session.ok());
     for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
     ASSERT_TRUE((*session)->Abandon().ok());
   }
   ASSERT_EQ(Sequences().front().closed(), true);
-  EXPECT_EQ((*c)->GetJob(*job)->tasks_total(), 0u);
-  EXPECT_THAT((*c)->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
-  c->reset();
+  EXPECT_EQ(c->GetJob(*job)->tasks_total(), 0u);
+  EXPECT_THAT(c->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  c.reset();
   Reopen();  // over the same store, every write working
   const v1::JobStatus recovered = *coordinator_->GetJob(*job);
   EXPECT_EQ(recovered.tasks_total(), 1u);

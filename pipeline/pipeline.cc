@@ -36,12 +36,6 @@ class SecondsCounter {
   std::atomic<int64_t> micros_{0};
 };
 
-bool ExpressionUsesSeq(const BoundExpression& theta) {
-  for (const auto& name : discovery::NamesIn(theta.expr())) {
-    if (name == "seq") return true;
-  }
-  return false;
-}
 
 using CandidatesFuture = std::future<absl::StatusOr<std::vector<Candidate>>>;
 
@@ -51,6 +45,13 @@ struct OpenSequence {
 };
 
 }  // namespace
+
+bool ExpressionUsesSeq(const BoundExpression& theta) {
+  for (const auto& name : discovery::NamesIn(theta.expr())) {
+    if (name == "seq") return true;
+  }
+  return false;
+}
 
 absl::Status PipelineOptions::Validate() const {
   LROD_RETURN_IF_ERROR(dataset.Validate());

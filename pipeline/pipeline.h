@@ -108,6 +108,10 @@ using ProgressCallback = std::function<void(const Progress&)>;
 absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptions& options,
                                            const ProgressCallback& progress = {});
 
+// Whether Θlocal sequences the stream (names `seq`): one local step per sequence, else one over
+// the whole stream (`visual`).
+bool ExpressionUsesSeq(const discovery::BoundExpression& local_theta);
+
 // The two units of work that the pipeline, the embedded service and the workers share.
 
 // The candidates of one kept frame with the local step's descriptors computed, all but the
