@@ -198,6 +198,9 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     CloseOpenSequence();
     // The next ingest into this stream starts a sequence of its own.
     sequencer_.StartNewSequence();
+    // Stored with the close: after a crash before the following jobs heard of it, Recover
+    // still tells that this ingest finished.
+    record_.set_ingests_finished(record_.ingests_finished() + 1);
     LROD_RETURN_IF_ERROR(Commit(/*finished=*/true));
     v1::IngestReply reply;
     reply.set_stream(record_.name());
@@ -424,11 +427,17 @@ absl::Status Coordinator::Recover() {
     for (uint64_t task_id : job.task_ids) {
       if (tasks_[task_id].state() == v1::TASK_STATE_QUEUED) queue_.push_back(task_id);
     }
-    // A following job's tasks for sequences whose ingest stored them just before the crash.
+    // A following job's tasks for sequences whose ingest stored them just before the crash,
+    // and the end of an ingest that finished then.
     const std::vector<std::string> awaiting(job.record.awaiting_streams().begin(),
                                             job.record.awaiting_streams().end());
     for (const std::string& stream : awaiting) {
-      if (absl::Status s = FollowIngestLocked(job, stream, /*finished=*/false); !s.ok()) {
+      absl::StatusOr<uint64_t> finished = IngestsFinished(stream);
+      if (!finished.ok()) return finished.status();
+      const auto& at_submit = job.record.ingests_finished_at_submit();
+      const auto before = at_submit.find(stream);
+      const bool ended = *finished > (before == at_submit.end() ? 0 : before->second);
+      if (absl::Status s = FollowIngestLocked(job, stream, ended); !s.ok()) {
         spdlog::warn("job {} following stream '{}': {}", id, stream, std::string(s.message()));  // not fatal
       }
     }
@@ -610,7 +619,16 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
   r.set_frames(frames);
   const uint64_t first_task_id = created.empty() ? meta_.next_task_id() : created.front().task_id();
   if (request.follow()) {
-    for (const auto& s : request.streams()) r.add_awaiting_streams(s);
+    for (const auto& s : request.streams()) {
+      r.add_awaiting_streams(s);
+      absl::StatusOr<uint64_t> finished = IngestsFinished(s);
+      if (!finished.ok()) {
+        meta_.set_next_job_id(job_id);
+        meta_.set_next_task_id(first_task_id);
+        return finished.status();
+      }
+      (*r.mutable_ingests_finished_at_submit())[s] = *finished;
+    }
     for (int k = 0; k < request.streams_size(); ++k) {
       absl::Status covered = CoverClosedSequencesLocked(job, request.streams(k), k, batch, created);
       if (!covered.ok()) {
@@ -725,6 +743,12 @@ absl::Status Coordinator::FollowIngestLocked(JobState& job, const std::string& s
   MaybeScheduleGlobalLocked(job);
   changed_.notify_all();
   return absl::OkStatus();
+}
+
+absl::StatusOr<uint64_t> Coordinator::IngestsFinished(const std::string& stream) const {
+  LROD_ASSIGN_OR_RETURN(std::optional<v1::StreamRecord> record,
+                        ReadRecord<v1::StreamRecord>(*store_, Table::kStreams, keys::Stream(stream)));
+  return record.has_value() ? record->ingests_finished() : 0;
 }
 
 void Coordinator::IngestCommitted(const std::string& stream, bool finished) {

@@ -148,6 +148,8 @@ class Coordinator {
   // Stores and queues the tasks CoverClosedSequencesLocked finds; with `finished`, the job stops
   // awaiting `stream`. Nothing changes when the write fails.
   absl::Status FollowIngestLocked(JobState& job, const std::string& stream, bool finished);
+  // StreamRecord.ingests_finished of `stream`; 0 when it is not stored yet.
+  absl::StatusOr<uint64_t> IngestsFinished(const std::string& stream) const;
   // An ingest of `stream` committed closed sequences, or `finished`: the jobs following it.
   // Their failures are logged, never the ingest's.
   void IngestCommitted(const std::string& stream, bool finished);

@@ -333,6 +333,54 @@ TEST_F(CoordinatorTest, RecoveryGivesAFollowingJobTheTasksItMissed) {
   EXPECT_THAT(recovered.awaiting_streams(), ::testing::ElementsAre("s"));
 }
 
+// A crash after an ingest's last write but before the following job heard of it (here: the
+// job's write fails, then the coordinator restarts): recovery sees in the stream record that
+// the ingest finished, so the job stops awaiting it and runs its global step.
+TEST_F(CoordinatorTest, RecoveryEndsTheFollowingOfAnIngestThatFinishedBeforeTheCrash) {
+  FailingStore failing(store_.get());
+  coordinator_.reset();
+  std::unique_ptr<Coordinator> c = OpenOver(&failing);
+  ASSERT_NE(c, nullptr);
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  auto job = c->SubmitJob(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  failing.fail_task_writes = true;
+  {
+    auto session = c->StartIngest(Header());
+    ASSERT_TRUE(session.ok());
+    for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
+    ASSERT_TRUE((*session)->Finish().ok());
+  }
+  EXPECT_THAT(c->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  c.reset();
+  Reopen();
+  const size_t sequences = Sequences().size();
+  ASSERT_GE(sequences, 2u);
+  const v1::JobStatus recovered = *coordinator_->GetJob(*job);
+  EXPECT_TRUE(recovered.awaiting_streams().empty());
+  EXPECT_EQ(recovered.tasks_total(), sequences);
+  CompleteAllTasks(Register());
+  coordinator_->RunPendingGlobalSteps();
+  EXPECT_EQ(coordinator_->GetJob(*job)->state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+// ... but an ingest that finished before the job was submitted is not the one it awaits, with
+// or without a restart: it waits for the next ingest of the stream to finish.
+TEST_F(CoordinatorTest, RecoveryKeepsAwaitingWhenTheStreamFinishedBeforeTheJob) {
+  ASSERT_TRUE(IngestFrames(0, 400).ok());
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  auto job = coordinator_->SubmitJob(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  Reopen();
+  EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  ASSERT_TRUE(IngestFrames(0, 400).ok());
+  EXPECT_TRUE(coordinator_->GetJob(*job)->awaiting_streams().empty());
+}
+
 TEST_F(CoordinatorTest, RawFramesAreCheckedByTheirSizes) {
   auto session = coordinator_->StartIngest(Header());
   ASSERT_TRUE(session.ok());
