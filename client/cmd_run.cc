@@ -135,10 +135,11 @@ nlohmann::json WithoutThreads(nlohmann::json config) {
   return config;
 }
 
-// The newest unfinished job of the store that follows `stream` alone with this configuration
-// (thread counts aside).
-absl::StatusOr<std::optional<uint64_t>> FollowingJobToResume(const storage::Store& store, const std::string& stream,
-                                                            const nlohmann::json& config) {
+// The newest unfinished job of the store over `stream` alone with this configuration (thread
+// counts aside) that an interrupted run left: with `following`, one that still follows the
+// stream's ingest; without, one whose ingest had ended (killed during its local or global step).
+absl::StatusOr<std::optional<uint64_t>> JobToResume(const storage::Store& store, const std::string& stream,
+                                                    const nlohmann::json& config, bool following) {
   const nlohmann::json wanted = WithoutThreads(config);
   std::optional<uint64_t> found;
   absl::Status parse_error;
@@ -149,9 +150,11 @@ absl::StatusOr<std::optional<uint64_t>> FollowingJobToResume(const storage::Stor
       return false;
     }
     const bool unfinished = job->state() == v1::JOB_STATE_QUEUED || job->state() == v1::JOB_STATE_RUNNING;
-    const bool follows = job->streams_size() == 1 && job->streams(0) == stream &&
-                         job->awaiting_streams_size() == 1 && job->awaiting_streams(0) == stream;
-    if (unfinished && follows && WithoutThreads(nlohmann::json::parse(job->config_json(), nullptr, false)) == wanted) {
+    const bool over_stream = job->streams_size() == 1 && job->streams(0) == stream;
+    const bool follows = job->awaiting_streams_size() == 1 && job->awaiting_streams(0) == stream;
+    const bool ended = job->awaiting_streams_size() == 0;
+    if (unfinished && over_stream && (following ? follows : ended) &&
+        WithoutThreads(nlohmann::json::parse(job->config_json(), nullptr, false)) == wanted) {
       found = job->job_id();  // keys ascend with the id: the newest wins
     }
     return true;
@@ -220,16 +223,23 @@ absl::Status Run(const RunArgs& args) {
     grpc::ClientContext context;
     return wire::FromGrpc(stub->SubmitJob(&context, submit, &submitted));
   };
-  // A run that was interrupted (Ctrl-C, a crash) left its job following this stream: this run's
-  // ingest resumes the stream and that job carries on, so the store gets one set of objects.
+  // A run that was interrupted (Ctrl-C, a crash) during its ingest left its job following this
+  // stream: this run's ingest resumes the stream and that job carries on. One interrupted after
+  // its ingest left a job that needs no more frames: when this run's ingest stores none, that job
+  // is the one to finish. Either way the store gets one set of objects.
   LROD_ASSIGN_OR_RETURN(std::optional<uint64_t> resumed,
-                        FollowingJobToResume(*store, stream, nlohmann::json(options)));
+                        JobToResume(*store, stream, nlohmann::json(options), /*following=*/true));
+  std::optional<uint64_t> resumable_ended;
+  if (!resumed.has_value()) {
+    LROD_ASSIGN_OR_RETURN(resumable_ended, JobToResume(*store, stream, nlohmann::json(options), /*following=*/false));
+  }
   if (resumed.has_value()) {
     submitted.set_job_id(*resumed);
     spdlog::warn("resuming job {}, which an interrupted run left following stream {}", *resumed, stream);
-  } else if (sequenced) {
+  } else if (sequenced && !resumable_ended.has_value()) {
     LROD_RETURN_IF_ERROR(submit_job());
   }
+  const bool job_follows_ingest = resumed.has_value() || (sequenced && !resumable_ended.has_value());
   auto job_status = [&]() -> std::optional<v1::JobStatus> {
     grpc::ClientContext context;
     v1::JobRequest request;
@@ -256,7 +266,7 @@ absl::Status Run(const RunArgs& args) {
                    absl::StrFormat("ingest: %d frames, %d with images%s", p.frames_read, p.frames_with_images, job));
       });
   if (!ingest_reply.ok()) {
-    if (sequenced || resumed.has_value()) {
+    if (job_follows_ingest) {
       // The job still awaits the stream; the next run of it would be taken for its rest.
       grpc::ClientContext context;
       v1::JobRequest request;
@@ -268,7 +278,18 @@ absl::Status Run(const RunArgs& args) {
   }
   const v1::IngestReply& ingested = *ingest_reply;
   const double ingest_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  if (!sequenced && !resumed.has_value()) LROD_RETURN_IF_ERROR(submit_job());
+  if (resumable_ended.has_value() && ingested.frames_duplicate() == ingested.frames_received()) {
+    submitted.set_job_id(*resumable_ended);
+    spdlog::warn("resuming job {}, which an interrupted run left unfinished after its ingest of stream {}",
+                 *resumable_ended, stream);
+  } else if (!job_follows_ingest) {
+    if (resumable_ended.has_value()) {
+      spdlog::warn("job {}, which an interrupted run left unfinished, lacks the frames this ingest added; "
+                   "it completes beside this run's job", *resumable_ended);
+    }
+    submit.set_follow(false);  // the ingest is over: a following job would wait for the next one
+    LROD_RETURN_IF_ERROR(submit_job());
+  }
 
   v1::JobStatus status;
   {

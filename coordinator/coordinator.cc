@@ -202,6 +202,8 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     // still tells that this ingest finished.
     record_.set_ingests_finished(record_.ingests_finished() + 1);
     LROD_RETURN_IF_ERROR(Commit(/*finished=*/true));
+    spdlog::info("stream {}: ingest finished, {} frames received ({} already stored), {} kept, {} sequences closed",
+                 record_.name(), received_, duplicate_, kept_, closed_);
     v1::IngestReply reply;
     reply.set_stream(record_.name());
     reply.set_frames_received(received_);

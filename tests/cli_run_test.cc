@@ -162,6 +162,36 @@ TEST(CliRun, KilledRunIsResumedByTheNext) {
   fs::remove(log);
 }
 
+// A run killed after its ingest, while its worker was still on the sequences, left a job that
+// needs no more frames; the next run's ingest stores none, so it finishes that job instead of
+// adding a second one beside it.
+TEST(CliRun, RunKilledAfterItsIngestIsFinishedByTheNext) {
+  constexpr char kLonger[] = "sim:kitchen?minutes=1&seed=3";
+  const fs::path clean = FreshDir("clean-after"), cut = FreshDir("cut-after"), log = FreshDir("killed-after.log");
+  const auto whole = RunCommand(LrodBinary() + " run '" + kLonger + "' --json --data-dir " + clean.string());
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  {
+    testing::ChildProcess killed;
+    // One thread: the worker is seconds behind the ingest when it ends.
+    ASSERT_TRUE(killed.Start({LrodBinary(), "run", kLonger, "--threads", "1", "--verbose", "--data-dir", cut.string()},
+                             log));
+    ASSERT_TRUE(killed.WaitForLog("ingest finished", std::chrono::seconds(120)).has_value()) << killed.Log();
+    killed.Kill(SIGKILL);
+    ASSERT_TRUE(killed.Wait(std::chrono::seconds(30)).has_value());
+    ASSERT_EQ(killed.Log().find("global step begins"), std::string::npos) << "killed too late";
+  }
+  const auto resumed = RunCommand(LrodBinary() + " run '" + kLonger + "' --json --data-dir " + cut.string());
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_EQ(nlohmann::json::parse(resumed.out)["job_id"], 1);
+  EXPECT_NE(resumed.err.find("resuming job 1, which an interrupted run left unfinished after its ingest"),
+            std::string::npos)
+      << resumed.err;
+  EXPECT_EQ(Objects(cut), Objects(clean));
+  fs::remove_all(clean);
+  fs::remove_all(cut);
+  fs::remove(log);
+}
+
 TEST(CliRun, PrintConfigShowsThePapersDefaults) {
   const auto r = RunCommand(LrodBinary() + " run --print-config");
   ASSERT_EQ(r.exit_code, 0) << r.err;
