@@ -278,13 +278,24 @@ absl::Status Run(const RunArgs& args) {
   }
   const v1::IngestReply& ingested = *ingest_reply;
   const double ingest_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  if (resumable_ended.has_value() && ingested.frames_duplicate() == ingested.frames_received()) {
+  // The interrupted run's job is the one to finish when its tasks cover every sequence of the
+  // stream (this ingest added none, and none was closed since that job was submitted).
+  std::optional<v1::JobStatus> ended_job;
+  if (resumable_ended.has_value()) {
+    grpc::ClientContext context;
+    v1::JobRequest request;
+    request.set_job_id(*resumable_ended);
+    v1::JobStatus s;
+    LROD_RETURN_IF_ERROR(wire::FromGrpc(stub->GetJob(&context, request, &s)));
+    ended_job = s;
+  }
+  if (ended_job.has_value() && ended_job->sequences() == ingested.sequences_total()) {
     submitted.set_job_id(*resumable_ended);
     spdlog::warn("resuming job {}, which an interrupted run left unfinished after its ingest of stream {}",
                  *resumable_ended, stream);
   } else if (!job_follows_ingest) {
     if (resumable_ended.has_value()) {
-      spdlog::warn("job {}, which an interrupted run left unfinished, lacks the frames this ingest added; "
+      spdlog::warn("job {}, which an interrupted run left unfinished, lacks sequences the stream has now; "
                    "it completes beside this run's job", *resumable_ended);
     }
     submit.set_follow(false);  // the ingest is over: a following job would wait for the next one

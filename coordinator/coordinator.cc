@@ -254,7 +254,8 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     }
     if (!closed_since_commit_ && !finished) return status;
     closed_since_commit_ = false;
-    owner_->IngestCommitted(record_.name(), finished);
+    owner_->IngestCommitted(record_.name(), finished ? std::optional<uint64_t>(record_.ingests_finished())
+                                                      : std::nullopt);
     return status;
   }
 
@@ -435,10 +436,10 @@ absl::Status Coordinator::Recover() {
                                             job.record.awaiting_streams().end());
     for (const std::string& stream : awaiting) {
       absl::StatusOr<uint64_t> finished = IngestsFinished(stream);
-      if (!finished.ok()) return finished.status();
-      const auto& at_submit = job.record.ingests_finished_at_submit();
-      const auto before = at_submit.find(stream);
-      const bool ended = *finished > (before == at_submit.end() ? 0 : before->second);
+      if (!finished.ok()) {  // not fatal: the job keeps awaiting, and the next ingest ends it
+        spdlog::warn("job {} following stream '{}': {}", id, stream, std::string(finished.status().message()));
+      }
+      const bool ended = finished.ok() && EndsAwaiting(job, stream, *finished);
       if (absl::Status s = FollowIngestLocked(job, stream, ended); !s.ok()) {
         spdlog::warn("job {} following stream '{}': {}", id, stream, std::string(s.message()));  // not fatal
       }
@@ -753,15 +754,24 @@ absl::StatusOr<uint64_t> Coordinator::IngestsFinished(const std::string& stream)
   return record.has_value() ? record->ingests_finished() : 0;
 }
 
-void Coordinator::IngestCommitted(const std::string& stream, bool finished) {
+bool Coordinator::EndsAwaiting(const JobState& job, const std::string& stream, uint64_t ingests_finished) {
+  const auto& at_submit = job.record.ingests_finished_at_submit();
+  const auto before = at_submit.find(stream);
+  return ingests_finished > (before == at_submit.end() ? 0 : before->second);
+}
+
+void Coordinator::IngestCommitted(const std::string& stream, std::optional<uint64_t> ingests_finished) {
   std::lock_guard<std::mutex> lock(mu_);
   for (auto& [id, job] : jobs_) {
     if (Finished(job.record.state())) continue;
     const auto& awaiting = job.record.awaiting_streams();
     if (std::find(awaiting.begin(), awaiting.end(), stream) == awaiting.end()) continue;
+    // An ingest that finished before the job was submitted (its write landed before the job
+    // read the count) is not the one the job awaits: the same test as Recover's.
+    const bool ended = ingests_finished.has_value() && EndsAwaiting(job, stream, *ingests_finished);
     // The frames are stored whatever happens here: the ingest does not fail for a job. The job
     // keeps awaiting the stream; its next commit, or Recover, tries again.
-    if (absl::Status s = FollowIngestLocked(job, stream, finished); !s.ok()) {
+    if (absl::Status s = FollowIngestLocked(job, stream, ended); !s.ok()) {
       spdlog::warn("job {} following stream '{}': {}", id, stream, std::string(s.message()));
     }
   }

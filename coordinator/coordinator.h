@@ -150,9 +150,12 @@ class Coordinator {
   absl::Status FollowIngestLocked(JobState& job, const std::string& stream, bool finished);
   // StreamRecord.ingests_finished of `stream`; 0 when it is not stored yet.
   absl::StatusOr<uint64_t> IngestsFinished(const std::string& stream) const;
-  // An ingest of `stream` committed closed sequences, or `finished`: the jobs following it.
-  // Their failures are logged, never the ingest's.
-  void IngestCommitted(const std::string& stream, bool finished);
+  // Whether an ingest whose finish made the stream's count `ingests_finished` is one the
+  // following `job` awaits: one that finished after the job was submitted.
+  static bool EndsAwaiting(const JobState& job, const std::string& stream, uint64_t ingests_finished);
+  // An ingest of `stream` committed closed sequences or, with the stream's new count of finished
+  // ingests, finished: the jobs following it. Their failures are logged, never the ingest's.
+  void IngestCommitted(const std::string& stream, std::optional<uint64_t> ingests_finished);
   absl::Status RunGlobalStep(uint64_t job_id);
   void ReaperLoop();
   void GlobalLoop();

@@ -4,7 +4,9 @@
 
 #include "coordinator/coordinator.h"
 
+#include <functional>
 #include <random>
+#include <utility>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -254,7 +256,9 @@ class FailingStore final : public storage::Store {
       if (fail > 0) --fail;
       return absl::UnavailableError("disk full (test)");
     }
-    return inner_->Write(batch, options);
+    absl::Status written = inner_->Write(batch, options);
+    if (after_write) std::exchange(after_write, nullptr)();
+    return written;
   }
   absl::StatusOr<std::optional<std::string>> Get(storage::Table table, std::string_view key) const override {
     return inner_->Get(table, key);
@@ -266,6 +270,7 @@ class FailingStore final : public storage::Store {
   absl::Status Flush() override { return inner_->Flush(); }
   int fail = 0;                   // fail the next `fail` writes
   bool fail_task_writes = false;  // fail every write that touches the tasks table
+  std::function<void()> after_write;  // called once, after the next write reached the store
 
  private:
   storage::Store* inner_;
@@ -366,8 +371,8 @@ TEST_F(CoordinatorTest, RecoveryEndsTheFollowingOfAnIngestThatFinishedBeforeTheC
   EXPECT_EQ(coordinator_->GetJob(*job)->state(), v1::JOB_STATE_SUCCEEDED);
 }
 
-// ... but an ingest that finished before the job was submitted is not the one it awaits, with
-// or without a restart: it waits for the next ingest of the stream to finish.
+// ... but an ingest that finished before the job was submitted is not the one it awaits, also
+// across a restart: it waits for the next ingest of the stream to finish.
 TEST_F(CoordinatorTest, RecoveryKeepsAwaitingWhenTheStreamFinishedBeforeTheJob) {
   ASSERT_TRUE(IngestFrames(0, 400).ok());
   v1::SubmitJobRequest request;
@@ -375,6 +380,37 @@ TEST_F(CoordinatorTest, RecoveryKeepsAwaitingWhenTheStreamFinishedBeforeTheJob) 
   request.set_follow(true);
   auto job = coordinator_->SubmitJob(request);
   ASSERT_TRUE(job.ok()) << job.status();
+  Reopen();
+  EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  ASSERT_TRUE(IngestFrames(0, 400).ok());
+  EXPECT_TRUE(coordinator_->GetJob(*job)->awaiting_streams().empty());
+}
+
+// A job submitted between an ingest's last write and the ingest telling its jobs (the write
+// has landed, so the job's count includes that ingest) awaits the next ingest, as Recover
+// would decide.
+TEST_F(CoordinatorTest, AJobSubmittedAsAnIngestFinishesAwaitsTheNextOne) {
+  FailingStore failing(store_.get());
+  coordinator_.reset();
+  std::unique_ptr<Coordinator> c = OpenOver(&failing);
+  ASSERT_NE(c, nullptr);
+  absl::StatusOr<uint64_t> job = absl::UnknownError("not submitted");
+  {
+    auto session = c->StartIngest(Header());
+    ASSERT_TRUE(session.ok());
+    for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
+    failing.after_write = [&] {
+      v1::SubmitJobRequest request;
+      request.add_streams("s");
+      request.set_follow(true);
+      job = c->SubmitJob(request);
+    };
+    ASSERT_TRUE((*session)->Finish().ok());
+  }
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_THAT(c->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
+  EXPECT_EQ(c->GetJob(*job)->tasks_total(), Sequences().size());
+  c.reset();
   Reopen();
   EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
   ASSERT_TRUE(IngestFrames(0, 400).ok());
