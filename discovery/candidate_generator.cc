@@ -178,6 +178,7 @@ absl::Status PlaneSearchOptions::Validate() const {
         "planes.orientation_tolerance_deg must lie in (0, 45], got ", orientation_tolerance_deg));
   }
   LROD_RETURN_IF_ERROR(InRange(hull_margin, 0.0, 10.0, "planes.hull_margin"));
+  LROD_RETURN_IF_ERROR(InRange(grazing_angle_deg, 0.0, 45.0, "planes.grazing_angle_deg"));
   return absl::OkStatus();
 }
 
@@ -192,7 +193,8 @@ void to_json(nlohmann::json& j, const PlaneSearchOptions& o) {
        {"max_camera_tilt_deg", o.max_camera_tilt_deg},
        {"orientation_tolerance_deg", o.orientation_tolerance_deg},
        {"find_vertical", o.find_vertical},
-       {"hull_margin", o.hull_margin}};
+       {"hull_margin", o.hull_margin},
+       {"grazing_angle_deg", o.grazing_angle_deg}};
 }
 
 void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
@@ -200,7 +202,7 @@ void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
                     {"smooth_angle_deg", "inlier_distance", "inlier_distance_per_m2",
                      "min_plane_area", "min_plane_cells", "world_up", "camera_up_hint",
                      "max_camera_tilt_deg", "orientation_tolerance_deg", "find_vertical",
-                     "hull_margin"},
+                     "hull_margin", "grazing_angle_deg"},
                     "planes");
   o.smooth_angle_deg = j.value("smooth_angle_deg", o.smooth_angle_deg);
   o.inlier_distance = j.value("inlier_distance", o.inlier_distance);
@@ -220,6 +222,7 @@ void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
   o.orientation_tolerance_deg = j.value("orientation_tolerance_deg", o.orientation_tolerance_deg);
   o.find_vertical = j.value("find_vertical", o.find_vertical);
   o.hull_margin = j.value("hull_margin", o.hull_margin);
+  o.grazing_angle_deg = j.value("grazing_angle_deg", o.grazing_angle_deg);
 }
 
 // ---- PlaneCandidateGenerator -----------------------------------------------------------------

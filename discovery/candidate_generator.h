@@ -19,7 +19,8 @@
 //   2. Support planes: regions of smooth normals, trimmed and refitted robustly, gathering
 //      every cell on the plane; kept when large (min_plane_area) and horizontal (normal up)
 //      or vertical. Up comes from the pose and world_up, else from the largest plane near the
-//      image's up direction.
+//      image's up direction. A table seen at a grazing angle, whose normals and depth
+//      continuity fail, is found by the height of its cells along up (grazing_angle_deg).
 //   3. Cells between a plane and max_height above it (inside a horizontal plane's convex hull)
 //      are the foreground; cells on a plane are not.
 //   4. Segments: depth-continuous neighbours, cut at concave creases, then a colour
@@ -152,6 +153,10 @@ struct PlaneSearchOptions {
   // Points above a horizontal plane count only inside its inliers' convex hull grown by this
   // margin (metres). Default 0.03.
   double hull_margin = 0.03;
+  // Horizontal planes seen at a grazing angle (a far counter top) are found by the height of
+  // cells whose viewing ray lies within this angle of the horizontal, since their normals and
+  // depth continuity fail. Default 15°, [0, 45]; 0 disables.
+  double grazing_angle_deg = 15.0;
 
   absl::Status Validate() const;
 };

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -65,10 +66,13 @@ double Noise(uint32_t i) {
   return (static_cast<double>(h % 1001) / 1000.0 - 0.5) * 0.001;
 }
 
-RenderedScene RenderTabletop(bool with_objects = true) {
+// The table (kTableHeight, |x| <= 0.8, -0.3 <= y <= kWallY), the wall behind it, two boxes and
+// a ball on it, seen from `eye` looking at `target`.
+RenderedScene RenderTabletop(bool with_objects = true, const Eigen::Vector3d& eye_at = {0.0, -0.5, 1.45},
+                             const Eigen::Vector3d& target = {0.0, 0.35, kTableHeight}) {
   RenderedScene scene;
   scene.intrinsics = CameraIntrinsics::KinectAt(640, 480);
-  scene.pose = LookAt({0.0, -0.5, 1.45}, {0.0, 0.35, kTableHeight});
+  scene.pose = LookAt(eye_at, target);
   const int w = scene.intrinsics.width;
   const int h = scene.intrinsics.height;
   scene.frame.index = 3;
@@ -235,6 +239,43 @@ TEST(PlaneCandidateGenerator, FindsTheTableWithItsNormalAndHeight) {
   EXPECT_EQ(planes.size(), 2u);
   // Every candidate lists the same planes.
   for (const Candidate& c : *candidates) EXPECT_EQ(c.support_planes.size(), planes.size());
+}
+
+// Seen from 2.2 m with the eye 15 cm above it (4° of grazing), the table's cell rows lie
+// 25 cm apart in depth: no smooth region grows over it, and without the search by height the
+// objects on it have no support. With it, the table is found at its height and the boxes come
+// out as pure candidates.
+TEST(PlaneCandidateGenerator, FindsATableSeenAtAGrazingAngleByItsHeight) {
+  const RenderedScene scene = RenderTabletop(true, {0.0, -1.9, kTableHeight + 0.15}, {0.0, 0.3, kTableHeight + 0.05});
+  const Eigen::Vector3f up_camera = (scene.pose.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
+  auto table_of = [&](const std::vector<Candidate>& candidates) -> std::optional<SupportPlane> {
+    if (candidates.empty()) return std::nullopt;
+    for (const SupportPlane& p : candidates.front().support_planes) {
+      if (!p.vertical && AngleDeg(p.normal, up_camera) < 1.0) return p;
+    }
+    return std::nullopt;
+  };
+  const nlohmann::json up_from_pose = {{"planes", {{"world_up", {0.0, 0.0, 1.0}}}}};
+  nlohmann::json without = up_from_pose;
+  without["planes"]["grazing_angle_deg"] = 0.0;
+  auto before = MakeGenerator("planes", without)->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  ASSERT_TRUE(before.ok()) << before.status();
+  EXPECT_FALSE(table_of(*before).has_value());
+  for (const Candidate& c : *before) EXPECT_NE(Majority(c, scene.truth).first, kRedBox);
+
+  auto after = MakeGenerator("planes", up_from_pose)->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  ASSERT_TRUE(after.ok()) << after.status();
+  const std::optional<SupportPlane> table = table_of(*after);
+  ASSERT_TRUE(table.has_value());
+  EXPECT_NEAR(table->d, 0.15, 0.01);
+  std::set<uint16_t> found;
+  for (const Candidate& c : *after) {
+    const auto [id, share] = Majority(c, scene.truth);
+    EXPECT_GT(share, 0.8) << "candidate " << c.id << " of object " << id;
+    found.insert(id);
+  }
+  EXPECT_TRUE(found.contains(kRedBox));
+  EXPECT_TRUE(found.contains(kBlueBox));
 }
 
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {
@@ -613,6 +654,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   options.planes.world_up = std::array<double, 3>{0.0, 0.0, 1.0};
   options.planes.find_vertical = false;
   options.planes.camera_up_hint = {0.0, -0.8, -0.6};
+  options.planes.grazing_angle_deg = 7.5;
   const nlohmann::json j = options;
   const PlaneCandidateGenerator::Options back = j.get<PlaneCandidateGenerator::Options>();
   EXPECT_EQ(nlohmann::json(back), j);
@@ -620,6 +662,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   ASSERT_TRUE(back.planes.world_up.has_value());
   EXPECT_EQ((*back.planes.world_up)[2], 1.0);
   EXPECT_FALSE(back.planes.find_vertical);
+  EXPECT_EQ(back.planes.grazing_angle_deg, 7.5);
   EXPECT_TRUE(back.Validate().ok());
 
   // Defaults: world_up unknown, written as null, read back as unknown.
@@ -650,6 +693,9 @@ TEST(CandidateGeneratorOptions, ValidateNamesTheField) {
   p = {};
   p.min_plane_area = -1.0;
   EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.min_plane_area must be > 0"));
+  p = {};
+  p.grazing_angle_deg = 50.0;
+  EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.grazing_angle_deg"));
   EXPECT_TRUE(SegmentationOptions{}.Validate().ok());
   EXPECT_TRUE(PlaneSearchOptions{}.Validate().ok());
   EXPECT_TRUE(DepthSegmentGenerator::Options{}.Validate().ok());

@@ -397,6 +397,55 @@ bool DetectedPlane::InsideHull(const Eigen::Vector3f& p, float margin) const {
   return true;
 }
 
+namespace {
+
+// The plane (normal, d) with the hull of its inlier cells (in raster order) and their pixels.
+DetectedPlane PlaneWithHull(const CellGrid& grid, const std::vector<int>& inliers,
+                            const Eigen::Vector3f& normal, float d, const Eigen::Vector3f& origin) {
+  DetectedPlane plane;
+  plane.plane.normal = normal;
+  plane.plane.d = d;
+  plane.origin = origin;
+  Eigen::Vector3f least = Eigen::Vector3f::UnitX();
+  if (std::abs(normal.y()) < std::abs(normal(0)) && std::abs(normal.y()) <= std::abs(normal.z())) {
+    least = Eigen::Vector3f::UnitY();
+  } else if (std::abs(normal.z()) < std::abs(normal(0))) {
+    least = Eigen::Vector3f::UnitZ();
+  }
+  plane.axis_u = normal.cross(least).normalized();
+  plane.axis_v = normal.cross(plane.axis_u);
+  // The hull needs only the first and last inlier of each cell row (inliers are in raster
+  // order): the camera maps the plane to the image projectively, which keeps hull vertices.
+  std::vector<Eigen::Vector2f> projected;
+  uint32_t pixels = 0;
+  auto project = [&](int c) {
+    const Eigen::Vector3f q = grid.points[c] - plane.origin;
+    projected.emplace_back(q.dot(plane.axis_u), q.dot(plane.axis_v));
+  };
+  for (size_t k = 0; k < inliers.size(); ++k) {
+    const int c = inliers[k];
+    pixels += grid.pixel_count[c];
+    const int row = c / grid.cols;
+    const bool first = k == 0 || inliers[k - 1] / grid.cols != row;
+    const bool last = k + 1 == inliers.size() || inliers[k + 1] / grid.cols != row;
+    if (first || last) project(c);
+  }
+  plane.hull = ConvexHull(std::move(projected));
+  double area = 0.0;
+  for (size_t i = 0; i < plane.hull.size(); ++i) {
+    const Eigen::Vector2f& a = plane.hull[i];
+    const Eigen::Vector2f& b = plane.hull[(i + 1) % plane.hull.size()];
+    area += static_cast<double>(a.x()) * b.y() - static_cast<double>(b.x()) * a.y();
+    const Eigen::Vector2f edge = (b - a).normalized();
+    plane.hull_inward_normals.emplace_back(-edge.y(), edge.x());
+  }
+  plane.area = static_cast<float>(0.5 * area);
+  plane.plane.inliers = pixels;
+  return plane;
+}
+
+}  // namespace
+
 std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
                                                const PlaneSearchOptions& options,
                                                const Eigen::Vector3f& known_up) {
@@ -503,47 +552,8 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     }
     if (static_cast<int>(inliers.size()) < options.min_plane_cells) continue;
 
-    DetectedPlane plane;
-    plane.plane.normal = fit.normal;
-    plane.plane.d = fit.d;
-    plane.origin = fit.centroid;
-    const Eigen::Vector3f& nrm = fit.normal;
-    Eigen::Vector3f least = Eigen::Vector3f::UnitX();
-    if (std::abs(nrm.y()) < std::abs(nrm(0)) && std::abs(nrm.y()) <= std::abs(nrm.z())) {
-      least = Eigen::Vector3f::UnitY();
-    } else if (std::abs(nrm.z()) < std::abs(nrm(0))) {
-      least = Eigen::Vector3f::UnitZ();
-    }
-    plane.axis_u = nrm.cross(least).normalized();
-    plane.axis_v = nrm.cross(plane.axis_u);
-    // The hull needs only the first and last inlier of each cell row (inliers are in raster
-    // order): the camera maps the plane to the image projectively, which keeps hull vertices.
-    std::vector<Eigen::Vector2f> projected;
-    uint32_t pixels = 0;
-    auto project = [&](int c) {
-      const Eigen::Vector3f q = grid.points[c] - plane.origin;
-      projected.emplace_back(q.dot(plane.axis_u), q.dot(plane.axis_v));
-    };
-    for (size_t k = 0; k < inliers.size(); ++k) {
-      const int c = inliers[k];
-      pixels += grid.pixel_count[c];
-      const int row = c / grid.cols;
-      const bool first = k == 0 || inliers[k - 1] / grid.cols != row;
-      const bool last = k + 1 == inliers.size() || inliers[k + 1] / grid.cols != row;
-      if (first || last) project(c);
-    }
-    plane.hull = ConvexHull(std::move(projected));
-    double area = 0.0;
-    for (size_t i = 0; i < plane.hull.size(); ++i) {
-      const Eigen::Vector2f& a = plane.hull[i];
-      const Eigen::Vector2f& b = plane.hull[(i + 1) % plane.hull.size()];
-      area += static_cast<double>(a.x()) * b.y() - static_cast<double>(b.x()) * a.y();
-      const Eigen::Vector2f edge = (b - a).normalized();
-      plane.hull_inward_normals.emplace_back(-edge.y(), edge.x());
-    }
-    plane.area = static_cast<float>(0.5 * area);
+    DetectedPlane plane = PlaneWithHull(grid, inliers, fit.normal, fit.d, fit.centroid);
     if (plane.hull.size() < 3 || plane.area < options.min_plane_area) continue;
-    plane.plane.inliers = pixels;
     for (int c : inliers) claimed[c] = 1;
     planes.push_back(std::move(plane));
   }
@@ -580,6 +590,68 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       continue;
     }
     supports.push_back(std::move(p));
+  }
+
+  // 4. A horizontal support seen at a grazing angle (a counter top across the room): depth
+  //    changes too fast between its cells for a smooth region, so it is found by height along
+  //    up among the cells below the camera that no plane took and whose rays lie within
+  //    grazing_angle_deg of the horizontal: the fullest 1 cm height bin, refined to the mean
+  //    height about it, with every such cell within the plane tolerance of that height. One
+  //    plane: a second bin was mostly a slice through the objects standing on the first.
+  if (options.grazing_angle_deg > 0.0) {
+    const float sin_grazing = static_cast<float>(std::sin(options.grazing_angle_deg * kDegToRad));
+    constexpr float kBin = 0.01f;
+    const float kCosSide = static_cast<float>(std::cos(60.0 * kDegToRad));
+    std::vector<int> pool;
+    std::vector<float> height;  // up · p of each pool cell (negative: below the camera)
+    std::map<int, int> bins;
+    for (int c = 0; c < n; ++c) {
+      if (claimed[c] || !grid.Valid(c)) continue;
+      const Eigen::Vector3f& p = grid.points[c];
+      const float h = up.dot(p);
+      if (!(h < 0.0f) || std::abs(up.dot(p.normalized())) > sin_grazing) continue;
+      // A cell whose normal is far from up is a side of something, not a table (at a grazing
+      // angle a table's cells mostly have no normal, or a noisy one).
+      if (grid.HasNormal(c) && grid.normals[c].dot(up) < kCosSide) continue;
+      pool.push_back(c);
+      height.push_back(h);
+      ++bins[static_cast<int>(std::floor(h / kBin))];
+    }
+    int fullest = 0, fullest_count = 0;
+    for (const auto& [bin, count] : bins) {
+      if (count > fullest_count) {
+        fullest = bin;
+        fullest_count = count;
+      }
+    }
+    if (2 * fullest_count >= options.min_plane_cells) {
+      const float centre = (static_cast<float>(fullest) + 0.5f) * kBin;
+      double sum = 0.0;
+      int near = 0;
+      for (float h : height) {
+        if (std::abs(h - centre) <= 1.5f * kBin) {
+          sum += h;
+          ++near;
+        }
+      }
+      const float level = static_cast<float>(sum / near);
+      std::vector<int> inliers;
+      Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+      for (size_t k = 0; k < pool.size(); ++k) {
+        const Eigen::Vector3f& p = grid.points[pool[k]];
+        if (std::abs(height[k] - level) > PlaneTolerance(tol_abs, tol_m2, p.z())) continue;
+        inliers.push_back(pool[k]);
+        origin += p.cast<double>();
+      }
+      if (static_cast<int>(inliers.size()) >= options.min_plane_cells) {
+        DetectedPlane plane = PlaneWithHull(grid, inliers, up, -level,
+                                            (origin / static_cast<double>(inliers.size())).cast<float>());
+        if (plane.hull.size() >= 3 && plane.area >= options.min_plane_area) {
+          plane.plane.vertical = false;
+          supports.push_back(std::move(plane));
+        }
+      }
+    }
   }
   return supports;
 }
