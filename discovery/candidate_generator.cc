@@ -235,14 +235,19 @@ absl::Status PlaneCandidateGenerator::Options::Validate() const {
 }
 
 void to_json(nlohmann::json& j, const PlaneCandidateGenerator::Options& o) {
-  j = {{"segmentation", o.segmentation}, {"planes", o.planes}, {"max_height", o.max_height}};
+  j = {{"segmentation", o.segmentation},
+       {"planes", o.planes},
+       {"max_height", o.max_height},
+       {"join_container_insides", o.join_container_insides}};
 }
 
 void from_json(const nlohmann::json& j, PlaneCandidateGenerator::Options& o) {
-  RejectUnknownKeys(j, {"segmentation", "planes", "max_height"}, "planes generator options");
+  RejectUnknownKeys(j, {"segmentation", "planes", "max_height", "join_container_insides"},
+                    "planes generator options");
   if (j.contains("segmentation")) from_json(j.at("segmentation"), o.segmentation);
   if (j.contains("planes")) from_json(j.at("planes"), o.planes);
   o.max_height = j.value("max_height", o.max_height);
+  o.join_container_insides = j.value("join_container_insides", o.join_container_insides);
 }
 
 absl::StatusOr<std::unique_ptr<CandidateGenerator>> PlaneCandidateGenerator::Create(
@@ -298,7 +303,15 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
       mask[c] = above && !on_plane;
     }
     std::vector<int32_t> labels;
-    const int segments = internal::SegmentCells(grid, mask, kind, seg, labels);
+    int segments = internal::SegmentCells(grid, mask, kind, seg, labels);
+    if (options_.join_container_insides) {
+      // Up is the normal of the horizontal supports (DetectSupportPlanes); none, no joining.
+      for (const internal::DetectedPlane& plane : planes) {
+        if (plane.plane.vertical) continue;
+        segments = internal::JoinContainerInsides(grid, plane.plane.normal, labels, segments);
+        break;
+      }
+    }
     std::vector<SupportPlane> supports;
     supports.reserve(planes.size());
     for (const internal::DetectedPlane& plane : planes) supports.push_back(plane.plane);

@@ -25,7 +25,8 @@
 //      are the foreground; cells on a plane are not.
 //   4. Segments: depth-continuous neighbours, cut at concave creases, then a colour
 //      over-segmentation whose regions merge back unless they look like separate objects
-//      (SegmentationOptions).
+//      (SegmentationOptions). "planes" then joins the inside of an open container to its
+//      outer wall (join_container_insides).
 //   5. Full resolution: every pixel takes the label of the neighbouring cell whose depth it
 //      matches best and is dropped when on a plane; tiny, huge and sliver segments are dropped.
 // They leave Candidate::features empty: descriptors are computed by ComputeFeatures, which the
@@ -187,6 +188,9 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // Points higher than this above every support plane are no candidates, metres. Default
     // 0.5 (the paper's 50 cm), > 0.
     double max_height = 0.5;
+    // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth
+    // jump at the near rim cuts apart (internal::JoinContainerInsides). Default true.
+    bool join_container_insides = true;
     absl::Status Validate() const;
   };
   static absl::StatusOr<std::unique_ptr<CandidateGenerator>> Create(const Options& options);

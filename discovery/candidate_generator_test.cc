@@ -655,6 +655,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   options.planes.find_vertical = false;
   options.planes.camera_up_hint = {0.0, -0.8, -0.6};
   options.planes.grazing_angle_deg = 7.5;
+  options.join_container_insides = false;
   const nlohmann::json j = options;
   const PlaneCandidateGenerator::Options back = j.get<PlaneCandidateGenerator::Options>();
   EXPECT_EQ(nlohmann::json(back), j);
@@ -663,6 +664,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   EXPECT_EQ((*back.planes.world_up)[2], 1.0);
   EXPECT_FALSE(back.planes.find_vertical);
   EXPECT_EQ(back.planes.grazing_angle_deg, 7.5);
+  EXPECT_FALSE(back.join_container_insides);
   EXPECT_TRUE(back.Validate().ok());
 
   // Defaults: world_up unknown, written as null, read back as unknown.

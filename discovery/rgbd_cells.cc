@@ -656,6 +656,82 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   return supports;
 }
 
+int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::vector<int32_t>& labels,
+                         int segments) {
+  if (segments < 2 || up.squaredNorm() < 0.5f) return segments;
+  struct Extent {
+    float low = std::numeric_limits<float>::infinity();
+    float high = -std::numeric_limits<float>::infinity();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int cells = 0;
+  };
+  std::vector<Extent> extent(segments);
+  const int n = grid.size();
+  for (int c = 0; c < n; ++c) {
+    if (labels[c] < 0) continue;
+    Extent& e = extent[labels[c]];
+    const float h = up.dot(grid.points[c]);
+    e.low = std::min(e.low, h);
+    e.high = std::max(e.high, h);
+    e.sum += grid.points[c].cast<double>();
+    ++e.cells;
+  }
+  // Horizontal: the component of a point across up.
+  auto horizontal = [&](const Eigen::Vector3f& p) -> Eigen::Vector3f { return p - up.dot(p) * up; };
+  std::vector<Eigen::Vector3f> centre(segments);
+  std::vector<float> width(segments, 0.0f);
+  for (int k = 0; k < segments; ++k) {
+    if (extent[k].cells > 0) centre[k] = horizontal((extent[k].sum / extent[k].cells).cast<float>());
+  }
+  for (int c = 0; c < n; ++c) {
+    if (labels[c] < 0) continue;
+    const int k = labels[c];
+    width[k] = std::max(width[k], 2.0f * (horizontal(grid.points[c]) - centre[k]).norm());
+  }
+  // Shared edges of each pair (a, b): how many, and on how many b lies beyond a across a jump.
+  std::map<std::pair<int, int>, std::pair<int, int>> edges;
+  for (int r = 0; r < grid.rows; ++r) {
+    for (int col = 0; col < grid.cols; ++col) {
+      const int i = r * grid.cols + col;
+      if (labels[i] < 0) continue;
+      for (int j : {col + 1 < grid.cols ? i + 1 : -1, r + 1 < grid.rows ? i + grid.cols : -1}) {
+        if (j < 0 || labels[j] < 0 || labels[j] == labels[i]) continue;
+        const float zi = grid.points[i].z(), zj = grid.points[j].z();
+        const bool jump = std::abs(zi - zj) >= grid.JumpThreshold(std::min(zi, zj));
+        const int near = zi < zj ? labels[i] : labels[j];
+        const int far = zi < zj ? labels[j] : labels[i];
+        auto& e = edges[{near, far}];
+        ++e.first;
+        e.second += jump ? 1 : 0;
+        auto& back = edges[{far, near}];
+        ++back.first;
+      }
+    }
+  }
+  DisjointSets sets(segments);
+  for (const auto& [pair, count] : edges) {
+    const auto [a, b] = pair;  // b beyond a
+    const auto& [shared, beyond] = count;
+    const Extent& ea = extent[a];
+    const Extent& eb = extent[b];
+    if (shared < 3 || 2 * beyond < shared) continue;
+    if (std::abs(ea.high - eb.high) > 0.02f || eb.low < ea.low + 0.015f) continue;
+    if ((centre[b] - centre[a]).norm() > width[a]) continue;
+    const int ra = sets.Find(a), rb = sets.Find(b);
+    if (ra != rb) sets.Union(ra, rb, 0.0f);
+  }
+  // Relabel in raster order of first cell.
+  std::vector<int32_t> renamed(segments, kNoLabel);
+  int count = 0;
+  for (int c = 0; c < n; ++c) {
+    if (labels[c] < 0) continue;
+    const int root = sets.Find(labels[c]);
+    if (renamed[root] == kNoLabel) renamed[root] = count++;
+    labels[c] = renamed[root];
+  }
+  return count;
+}
+
 int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
                  const std::vector<CellKind>& cell_kind, const SegmentationOptions& options,
                  std::vector<int32_t>& labels) {
