@@ -246,6 +246,14 @@ TEST_F(CoordinatorTest, WrongImageSizeIsRefused) {
 // Raw frames are vetted by their byte counts: a whole frame is stored, a short one refused
 // with DecodeFrame's message, naming the frame.
 // A store whose next `fail` writes fail (a full disk, an I/O error), over another store.
+// A job over stream "s" that follows its ingest.
+absl::StatusOr<uint64_t> SubmitFollowing(Coordinator& c) {
+  v1::SubmitJobRequest request;
+  request.add_streams("s");
+  request.set_follow(true);
+  return c.SubmitJob(request);
+}
+
 class FailingStore final : public storage::Store {
  public:
   explicit FailingStore(storage::Store* inner) : inner_(inner) {}
@@ -315,10 +323,7 @@ TEST_F(CoordinatorTest, RecoveryGivesAFollowingJobTheTasksItMissed) {
   coordinator_.reset();
   std::unique_ptr<Coordinator> c = OpenOver(&failing);
   ASSERT_NE(c, nullptr);
-  v1::SubmitJobRequest request;
-  request.add_streams("s");
-  request.set_follow(true);
-  auto job = c->SubmitJob(request);
+  auto job = SubmitFollowing(*c);
   ASSERT_TRUE(job.ok()) << job.status();
   failing.fail_task_writes = true;
   {
@@ -346,10 +351,7 @@ TEST_F(CoordinatorTest, RecoveryEndsTheFollowingOfAnIngestThatFinishedBeforeTheC
   coordinator_.reset();
   std::unique_ptr<Coordinator> c = OpenOver(&failing);
   ASSERT_NE(c, nullptr);
-  v1::SubmitJobRequest request;
-  request.add_streams("s");
-  request.set_follow(true);
-  auto job = c->SubmitJob(request);
+  auto job = SubmitFollowing(*c);
   ASSERT_TRUE(job.ok()) << job.status();
   failing.fail_task_writes = true;
   {
@@ -375,10 +377,7 @@ TEST_F(CoordinatorTest, RecoveryEndsTheFollowingOfAnIngestThatFinishedBeforeTheC
 // across a restart: it waits for the next ingest of the stream to finish.
 TEST_F(CoordinatorTest, RecoveryKeepsAwaitingWhenTheStreamFinishedBeforeTheJob) {
   ASSERT_TRUE(IngestFrames(0, 400).ok());
-  v1::SubmitJobRequest request;
-  request.add_streams("s");
-  request.set_follow(true);
-  auto job = coordinator_->SubmitJob(request);
+  auto job = SubmitFollowing(*coordinator_);
   ASSERT_TRUE(job.ok()) << job.status();
   Reopen();
   EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
@@ -619,10 +618,7 @@ TEST_F(CoordinatorTest, FollowingJobTakesSequencesAsTheIngestClosesThem) {
 TEST_F(CoordinatorTest, FollowingAStoredStreamTakesItsSequencesOnce) {
   ASSERT_TRUE(IngestFrames(0, 700).ok());
   const size_t sequences = Sequences().size();
-  v1::SubmitJobRequest request;
-  request.add_streams("s");
-  request.set_follow(true);
-  auto job = coordinator_->SubmitJob(request);
+  auto job = SubmitFollowing(*coordinator_);
   ASSERT_TRUE(job.ok()) << job.status();
   EXPECT_EQ(coordinator_->GetJob(*job)->tasks_total(), sequences);
   EXPECT_EQ(coordinator_->GetJob(*job)->tasks_queued(), sequences);
@@ -644,10 +640,7 @@ TEST_F(CoordinatorTest, FollowingAStoredStreamTakesItsSequencesOnce) {
 // read the rest of its stream) stores its frames but leaves the following job waiting; one that
 // closes normally ends the following.
 TEST_F(CoordinatorTest, AbandonedIngestKeepsAFollowingJobWaiting) {
-  v1::SubmitJobRequest request;
-  request.add_streams("s");
-  request.set_follow(true);
-  auto job = coordinator_->SubmitJob(request);
+  auto job = SubmitFollowing(*coordinator_);
   ASSERT_TRUE(job.ok()) << job.status();
   auto server = StartServer(coordinator_.get(), "");
   ASSERT_TRUE(server.ok()) << server.status();
