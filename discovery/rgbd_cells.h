@@ -88,7 +88,8 @@ struct DetectedPlane {
   bool InsideHull(const Eigen::Vector3f& p, float margin) const;
 };
 
-// The large horizontal and vertical planes of the frame (paper §VI-A), largest first. `up` is
+// The large horizontal and vertical planes of the frame (paper §VI-A), largest first, then the
+// horizontal one found by height at a grazing angle (options.grazing_angle_deg), if any. `up` is
 // the camera-frame up direction when known (pose and world up given), else zero: then the
 // largest plane within options.max_camera_tilt_deg of options.camera_up_hint defines up.
 std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
