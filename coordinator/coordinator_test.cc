@@ -398,12 +398,7 @@ TEST_F(CoordinatorTest, AJobSubmittedAsAnIngestFinishesAwaitsTheNextOne) {
     auto session = c->StartIngest(Header());
     ASSERT_TRUE(session.ok());
     for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
-    failing.after_write = [&] {
-      v1::SubmitJobRequest request;
-      request.add_streams("s");
-      request.set_follow(true);
-      job = c->SubmitJob(request);
-    };
+    failing.after_write = [&] { job = SubmitFollowing(*c); };
     ASSERT_TRUE((*session)->Finish().ok());
   }
   ASSERT_TRUE(job.ok()) << job.status();
