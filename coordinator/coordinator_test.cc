@@ -671,6 +671,97 @@ TEST_F(CoordinatorTest, AbandonedIngestKeepsAFollowingJobWaiting) {
   server->Shutdown(1000);
 }
 
+// Cancelling a following job ends it for good: the leased task is lost (heartbeat) and its
+// result refused, the rest of the ingest adds no tasks, and a restart neither queues nor
+// follows again.
+TEST_F(CoordinatorTest, ACancelledFollowingJobTakesNoMoreTasks) {
+  auto job = SubmitFollowing(*coordinator_);
+  ASSERT_TRUE(job.ok()) << job.status();
+  const v1::WorkerIdentity w = Register();
+  auto session = coordinator_->StartIngest(Header());
+  ASSERT_TRUE(session.ok());
+  for (uint64_t i = 0; i < 360; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
+  auto lease = coordinator_->LeaseTask(w);
+  ASSERT_TRUE(lease.ok() && lease->has_task());
+
+  auto cancelled = coordinator_->CancelJob(*job);
+  ASSERT_TRUE(cancelled.ok()) << cancelled.status();
+  EXPECT_EQ(cancelled->state(), v1::JOB_STATE_CANCELLED);
+  v1::HeartbeatRequest beat;
+  *beat.mutable_worker() = w;
+  v1::TaskLease held;
+  held.set_task_id(lease->task().task_id());
+  held.set_epoch(lease->task().epoch());
+  *beat.add_leases() = held;
+  EXPECT_EQ(coordinator_->Heartbeat(beat)->lost_size(), 1);
+  auto refused = coordinator_->CompleteTask(Commit(w, lease->task().task_id(), lease->task().epoch()));
+  EXPECT_EQ(refused.status().code(), absl::StatusCode::kAborted);
+  EXPECT_THAT(std::string(refused.status().message()), HasSubstr("TASK_STATE_CANCELLED: result refused"));
+
+  for (uint64_t i = 360; i < 700; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
+  ASSERT_TRUE((*session)->Finish().ok());
+  session->reset();
+  ASSERT_GE(Sequences().size(), 2u);
+  auto after = [&] {
+    const v1::JobStatus s = *coordinator_->GetJob(*job);
+    EXPECT_EQ(s.state(), v1::JOB_STATE_CANCELLED);
+    EXPECT_EQ(s.tasks_total(), 1u);
+    EXPECT_FALSE(coordinator_->LeaseTask(w)->has_task());
+  };
+  after();
+  auto again = coordinator_->CancelJob(*job);
+  EXPECT_EQ(again.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(again.status().message()), HasSubstr("has already finished"));
+
+  Reopen();
+  const v1::WorkerIdentity w2 = Register();
+  coordinator_->RunPendingGlobalSteps();
+  const v1::JobStatus s = *coordinator_->GetJob(*job);
+  EXPECT_EQ(s.state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(s.tasks_total(), 1u);
+  EXPECT_FALSE(coordinator_->LeaseTask(w2)->has_task());
+  ASSERT_TRUE(IngestFrames(0, 700).ok());
+  EXPECT_EQ(coordinator_->GetJob(*job)->tasks_total(), 1u);
+}
+
+// A job following two streams takes the tasks of each as its ingest closes them, and runs its
+// global step only when both ingests have finished; its tasks equal a plain job's over both.
+TEST_F(CoordinatorTest, AJobFollowingTwoStreamsAwaitsBoth) {
+  v1::SubmitJobRequest request;
+  request.add_streams("a");
+  request.add_streams("b");
+  request.set_follow(true);
+  auto job = coordinator_->SubmitJob(request);
+  ASSERT_TRUE(job.ok()) << job.status();
+  EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("a", "b"));
+  ASSERT_TRUE(IngestFrames(0, 700, "b").ok());
+  const size_t b_sequences = Sequences("b").size();
+  ASSERT_GE(b_sequences, 2u);
+  v1::JobStatus half = *coordinator_->GetJob(*job);
+  EXPECT_THAT(half.awaiting_streams(), ::testing::ElementsAre("a"));
+  EXPECT_EQ(half.tasks_total(), b_sequences);
+  CompleteAllTasks(Register());
+  coordinator_->RunPendingGlobalSteps();
+  EXPECT_EQ(coordinator_->GetJob(*job)->state(), v1::JOB_STATE_RUNNING);  // awaits "a"
+
+  Reopen();  // the half-followed job survives a restart
+  EXPECT_THAT(coordinator_->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("a"));
+  ASSERT_TRUE(IngestFrames(0, 400, "a").ok());
+  const v1::JobStatus both = *coordinator_->GetJob(*job);
+  EXPECT_TRUE(both.awaiting_streams().empty());
+  EXPECT_EQ(both.tasks_total(), b_sequences + Sequences("a").size());
+  v1::SubmitJobRequest plain_request;
+  plain_request.add_streams("a");
+  plain_request.add_streams("b");
+  auto plain = coordinator_->SubmitJob(plain_request);
+  ASSERT_TRUE(plain.ok()) << plain.status();
+  EXPECT_EQ(coordinator_->GetJob(*plain)->tasks_total(), both.tasks_total());
+  EXPECT_EQ(coordinator_->GetJob(*plain)->frames(), both.frames());
+  CompleteAllTasks(Register());
+  coordinator_->RunPendingGlobalSteps();
+  EXPECT_EQ(coordinator_->GetJob(*job)->state(), v1::JOB_STATE_SUCCEEDED) << coordinator_->GetJob(*job)->error();
+}
+
 TEST_F(CoordinatorTest, FollowNeedsASequencedExpression) {
   v1::SubmitJobRequest request;
   request.add_streams("s");
