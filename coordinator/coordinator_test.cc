@@ -77,13 +77,22 @@ class CoordinatorTest : public ::testing::Test {
   }
 
   absl::StatusOr<v1::IngestReply> IngestFrames(uint64_t begin, uint64_t end, const std::string& stream = "s") {
-    auto session = coordinator_->StartIngest(Header(stream));
+    return IngestInto(*coordinator_, begin, end, stream);
+  }
+
+  // Sends frames [begin, end) of the drive to `c` as `stream` and finishes the ingest; with
+  // `abandon`, abandons it instead, as a client that could not read the rest (an empty reply).
+  static absl::StatusOr<v1::IngestReply> IngestInto(Coordinator& c, uint64_t begin, uint64_t end,
+                                                    const std::string& stream = "s", bool abandon = false) {
+    auto session = c.StartIngest(Header(stream));
     if (!session.ok()) return session.status();
     for (uint64_t i = begin; i < end; ++i) {
       absl::Status added = (*session)->Add(DriveFrame(i));
       if (!added.ok()) return added;
     }
-    return (*session)->Finish();
+    if (!abandon) return (*session)->Finish();
+    if (absl::Status abandoned = (*session)->Abandon(); !abandoned.ok()) return abandoned;
+    return v1::IngestReply{};
   }
 
   std::vector<v1::SequenceRecord> Sequences(const std::string& stream = "s") {
@@ -305,11 +314,8 @@ TEST_F(CoordinatorTest, AFailedWriteLosesNoFrameOfAResentStream) {
     EXPECT_THAT(std::string(failed.message()), HasSubstr("storing the ingest of stream 'cut' failed"));
     EXPECT_EQ((*session)->Abandon().code(), absl::StatusCode::kUnavailable);  // writes nothing
   }
-  auto session = c->StartIngest(Header("cut"));
-  ASSERT_TRUE(session.ok());
-  for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok());
-  ASSERT_TRUE((*session)->Finish().ok());
-  session->reset();
+  auto resent = IngestInto(*c, 0, 400, "cut");
+  ASSERT_TRUE(resent.ok()) << resent.status();
   c.reset();
   Reopen();
   ExpectSameSequences("cut", "whole");
@@ -326,12 +332,8 @@ TEST_F(CoordinatorTest, RecoveryGivesAFollowingJobTheTasksItMissed) {
   auto job = SubmitFollowing(*c);
   ASSERT_TRUE(job.ok()) << job.status();
   failing.fail_task_writes = true;
-  {
-    auto session = c->StartIngest(Header());
-    ASSERT_TRUE(session.ok());
-    for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
-    ASSERT_TRUE((*session)->Abandon().ok());
-  }
+  auto ingest = IngestInto(*c, 0, 400, "s", /*abandon=*/true);
+  ASSERT_TRUE(ingest.ok()) << ingest.status();
   ASSERT_EQ(Sequences().front().closed(), true);
   EXPECT_EQ(c->GetJob(*job)->tasks_total(), 0u);
   EXPECT_THAT(c->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
@@ -354,12 +356,8 @@ TEST_F(CoordinatorTest, RecoveryEndsTheFollowingOfAnIngestThatFinishedBeforeTheC
   auto job = SubmitFollowing(*c);
   ASSERT_TRUE(job.ok()) << job.status();
   failing.fail_task_writes = true;
-  {
-    auto session = c->StartIngest(Header());
-    ASSERT_TRUE(session.ok());
-    for (uint64_t i = 0; i < 400; ++i) ASSERT_TRUE((*session)->Add(DriveFrame(i)).ok()) << i;
-    ASSERT_TRUE((*session)->Finish().ok());
-  }
+  auto ingest = IngestInto(*c, 0, 400);
+  ASSERT_TRUE(ingest.ok()) << ingest.status();
   EXPECT_THAT(c->GetJob(*job)->awaiting_streams(), ::testing::ElementsAre("s"));
   c.reset();
   Reopen();
