@@ -30,8 +30,13 @@ namespace lrod::discovery {
 // Θobjectness in front drops partial models whose candidates were mostly patches cut out of
 // larger surfaces (cabinet fronts, shelf boards): on the simulated kitchen and office, seeds
 // 1-3, precision rose by 0.02-0.11 at the same recall in 5 of 6 runs (BENCHMARKS.md).
+// `app & shape3d | static & static`: a partial model that lies almost wholly inside another
+// joins it whatever its colours. It is a part seen alone (a plant's pot whose leaves were
+// another segment, a bowl's wall) beside views of the whole, whose histograms differ. With
+// p_min 0.5 and app near 0 it takes s > 0.71 of Θstatic; neighbours share only a boundary
+// layer of cells. Precision rose in all six runs (BENCHMARKS.md, session 9).
 inline constexpr char kDefaultGlobalExpression[] =
-    "objectness & static & size & shape & app & shape3d";
+    "objectness & static & size & shape & (app & shape3d | static & static)";
 
 struct GlobalStepOptions {
   // Θglobal. Default kDefaultGlobalExpression.

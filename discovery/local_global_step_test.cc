@@ -177,6 +177,64 @@ TEST(GlobalStep, LookAlikesInDifferentPlacesStayApart) {
   EXPECT_EQ(appearance_only->objects.size(), 1u);
 }
 
+// A plant (green leaves over a red pot), seen whole on one visit and, on the next, only its
+// pot (its leaves cut off as another segment): the pot's partial model lies inside the plant's,
+// but their colours differ, so app alone keeps them apart. Θglobal joins a partial model that
+// lies almost wholly inside another whatever its colours; a blue box 3 cm beside the plant,
+// which shares only a boundary layer of cells with it, stays apart.
+TEST(GlobalStep, APartSeenAloneJoinsTheWholeWhateverItsColours) {
+  const Eigen::Vector3f centre(0, 0, 0.9f), size(0.12f, 0.12f, 0.25f);
+  auto candidate = [](uint64_t id, uint64_t sequence, std::vector<Eigen::Vector3f> points,
+                      std::vector<std::array<uint8_t, 3>> colors) {
+    Candidate c;
+    c.id = id;
+    c.frame_id = id >> 12;
+    c.sequence_id = sequence;
+    c.timestamp = static_cast<double>(c.frame_id) * 0.5;
+    c.points_world = std::move(points);
+    c.points_camera = c.points_world;
+    c.colors = std::move(colors);
+    c.pixels = {static_cast<uint32_t>(id % 1000)};
+    c.objectness = 0.9f;
+    ComputeFeatures(c, FeatureOptions::Local());
+    return c;
+  };
+  std::vector<std::vector<Candidate>> sequences(2);
+  for (uint64_t sequence : {1, 2}) {
+    for (uint64_t f = 0; f < 3; ++f) {
+      const uint64_t frame = sequence * 100 + f;
+      std::vector<Eigen::Vector3f> points;
+      std::vector<std::array<uint8_t, 3>> colors;
+      for (const Eigen::Vector3f& p : BoxPoints(centre, size, static_cast<uint32_t>(frame))) {
+        const bool pot = p.z() < centre.z() - size.z() / 6;  // the lower third
+        if (sequence == 2 && !pot) continue;  // the second visit sees the pot alone
+        points.push_back(p);
+        colors.push_back(pot ? std::array<uint8_t, 3>{200, 40, 30} : std::array<uint8_t, 3>{40, 160, 50});
+      }
+      sequences[sequence - 1].push_back(candidate(frame << 12, sequence, std::move(points), std::move(colors)));
+    }
+  }
+  for (const Candidate& c : OneBoxSequence(2, 3, centre + Eigen::Vector3f(0.15f, 0, 0), size)) {
+    Candidate blue = c;
+    blue.id |= 1;
+    blue.colors.assign(blue.points_world.size(), {30, 40, 200});
+    ComputeFeatures(blue, FeatureOptions::Local());
+    sequences[1].push_back(std::move(blue));
+  }
+  GlobalStepOptions global;
+  auto result = GlobalOver(sequences, global);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->objects.size(), 2u);
+  EXPECT_EQ(result->objects[0].sequence_ids, (std::vector<uint64_t>{1, 2}));  // plant and pot
+  EXPECT_EQ(result->objects[0].partial_model_ids.size(), 2u);
+  EXPECT_EQ(result->objects[1].sequence_ids, (std::vector<uint64_t>{2}));  // the blue box
+  // Without the part rule the pot is an object of its own.
+  global.expression = "objectness & static & size & shape & app & shape3d";
+  auto appearance = GlobalOver(sequences, global);
+  ASSERT_TRUE(appearance.ok()) << appearance.status();
+  EXPECT_EQ(appearance->objects.size(), 3u);
+}
+
 TEST(GlobalStep, BlockingLooksOnlyWithinStaticsReachAndFindsTheSameObjects) {
   // Twins a metre apart, each seen on two visits: alike in size and colour, so size and colour
   // blocking pairs every twin with every other; Θstatic rejects the far pairs, so a Θglobal
