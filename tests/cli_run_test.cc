@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -134,62 +136,52 @@ TEST(CliRun, FailedIngestCancelsItsJob) {
   fs::remove_all(store);
 }
 
-// A run killed during its ingest (kill -9: nothing to clean up) left its job following the
-// stream; the next run (other thread count, same configuration) resumes the ingest and that
-// job, and the store ends up with the objects of one uninterrupted run.
-TEST(CliRun, KilledRunIsResumedByTheNext) {
+// Runs `stream` once cleanly, then again into another folder with `killed_flags` and kill -9
+// (nothing to clean up) as soon as its log shows `kill_at`, before any global step; then a
+// third run with `rerun_flags` over the killed one's folder. That run must resume job 1, say
+// `resumed_says` on stderr, and leave the objects of the clean run.
+void ExpectKilledRunFinishedByTheNext(const std::string& name, const std::vector<std::string>& killed_flags,
+                                      const std::string& kill_at, const std::string& rerun_flags,
+                                      const std::string& resumed_says) {
   constexpr char kLonger[] = "sim:kitchen?minutes=1&seed=3";
-  const fs::path clean = FreshDir("clean"), cut = FreshDir("cut"), log = FreshDir("killed.log");
+  const fs::path clean = FreshDir(name + "-clean"), cut = FreshDir(name + "-cut"), log = FreshDir(name + ".log");
   const auto whole = RunCommand(LrodBinary() + " run '" + kLonger + "' --json --data-dir " + clean.string());
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
   {
     testing::ChildProcess killed;
-    ASSERT_TRUE(killed.Start({LrodBinary(), "run", kLonger, "--verbose", "--data-dir", cut.string()}, log));
-    // The job has taken its first sequence: the ingest is a few seconds from its end.
-    ASSERT_TRUE(killed.WaitForLog("more tasks from the ingest", std::chrono::seconds(120)).has_value())
-        << killed.Log();
+    std::vector<std::string> argv = {LrodBinary(), "run", kLonger};
+    argv.insert(argv.end(), killed_flags.begin(), killed_flags.end());
+    argv.insert(argv.end(), {"--verbose", "--data-dir", cut.string()});
+    ASSERT_TRUE(killed.Start(argv, log));
+    ASSERT_TRUE(killed.WaitForLog(kill_at, std::chrono::seconds(120)).has_value()) << killed.Log();
     killed.Kill(SIGKILL);
     ASSERT_TRUE(killed.Wait(std::chrono::seconds(30)).has_value());
     ASSERT_EQ(killed.Log().find("global step begins"), std::string::npos) << "killed too late";
   }
-  const auto resumed = RunCommand(LrodBinary() + " run '" + kLonger + "' --threads 1 --json --data-dir " + cut.string());
+  const auto resumed =
+      RunCommand(LrodBinary() + " run '" + kLonger + "' " + rerun_flags + " --json --data-dir " + cut.string());
   ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
   EXPECT_EQ(nlohmann::json::parse(resumed.out)["job_id"], 1);
-  EXPECT_NE(resumed.err.find("resuming job 1"), std::string::npos) << resumed.err;
+  EXPECT_NE(resumed.err.find(resumed_says), std::string::npos) << resumed.err;
   EXPECT_EQ(Objects(cut), Objects(clean));
   fs::remove_all(clean);
   fs::remove_all(cut);
   fs::remove(log);
 }
 
-// A run killed after its ingest, while its worker was still on the sequences, left a job that
-// needs no more frames; the next run's ingest stores none, so it finishes that job instead of
-// adding a second one beside it.
+// A run killed during its ingest left its job following the stream; the next run (other
+// thread count, same configuration) resumes the ingest and that job. The first sequence's task
+// in the log means the ingest is a few seconds from its end.
+TEST(CliRun, KilledRunIsResumedByTheNext) {
+  ExpectKilledRunFinishedByTheNext("during", {}, "more tasks from the ingest", "--threads 1", "resuming job 1");
+}
+
+// A run killed after its ingest, while its worker was still on the sequences (one thread: the
+// worker is seconds behind the ingest when it ends), left a job that needs no more frames; the
+// next run's ingest stores none, so it finishes that job instead of adding a second one.
 TEST(CliRun, RunKilledAfterItsIngestIsFinishedByTheNext) {
-  constexpr char kLonger[] = "sim:kitchen?minutes=1&seed=3";
-  const fs::path clean = FreshDir("clean-after"), cut = FreshDir("cut-after"), log = FreshDir("killed-after.log");
-  const auto whole = RunCommand(LrodBinary() + " run '" + kLonger + "' --json --data-dir " + clean.string());
-  ASSERT_EQ(whole.exit_code, 0) << whole.err;
-  {
-    testing::ChildProcess killed;
-    // One thread: the worker is seconds behind the ingest when it ends.
-    ASSERT_TRUE(killed.Start({LrodBinary(), "run", kLonger, "--threads", "1", "--verbose", "--data-dir", cut.string()},
-                             log));
-    ASSERT_TRUE(killed.WaitForLog("ingest finished", std::chrono::seconds(120)).has_value()) << killed.Log();
-    killed.Kill(SIGKILL);
-    ASSERT_TRUE(killed.Wait(std::chrono::seconds(30)).has_value());
-    ASSERT_EQ(killed.Log().find("global step begins"), std::string::npos) << "killed too late";
-  }
-  const auto resumed = RunCommand(LrodBinary() + " run '" + kLonger + "' --json --data-dir " + cut.string());
-  ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-  EXPECT_EQ(nlohmann::json::parse(resumed.out)["job_id"], 1);
-  EXPECT_NE(resumed.err.find("resuming job 1, which an interrupted run left unfinished after its ingest"),
-            std::string::npos)
-      << resumed.err;
-  EXPECT_EQ(Objects(cut), Objects(clean));
-  fs::remove_all(clean);
-  fs::remove_all(cut);
-  fs::remove(log);
+  ExpectKilledRunFinishedByTheNext("after", {"--threads", "1"}, "ingest finished", "",
+                                   "resuming job 1, which an interrupted run left unfinished after its ingest");
 }
 
 TEST(CliRun, PrintConfigShowsThePapersDefaults) {
