@@ -700,24 +700,21 @@ TEST_F(CoordinatorTest, ACancelledFollowingJobTakesNoMoreTasks) {
   ASSERT_TRUE((*session)->Finish().ok());
   session->reset();
   ASSERT_GE(Sequences().size(), 2u);
-  auto after = [&] {
+  // Still cancelled, with its one task, and nothing for `worker` to lease.
+  auto expect_cancelled = [&](const v1::WorkerIdentity& worker) {
     const v1::JobStatus s = *coordinator_->GetJob(*job);
     EXPECT_EQ(s.state(), v1::JOB_STATE_CANCELLED);
     EXPECT_EQ(s.tasks_total(), 1u);
-    EXPECT_FALSE(coordinator_->LeaseTask(w)->has_task());
+    EXPECT_FALSE(coordinator_->LeaseTask(worker)->has_task());
   };
-  after();
+  expect_cancelled(w);
   auto again = coordinator_->CancelJob(*job);
   EXPECT_EQ(again.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(again.status().message()), HasSubstr("has already finished"));
 
   Reopen();
-  const v1::WorkerIdentity w2 = Register();
   coordinator_->RunPendingGlobalSteps();
-  const v1::JobStatus s = *coordinator_->GetJob(*job);
-  EXPECT_EQ(s.state(), v1::JOB_STATE_CANCELLED);
-  EXPECT_EQ(s.tasks_total(), 1u);
-  EXPECT_FALSE(coordinator_->LeaseTask(w2)->has_task());
+  expect_cancelled(Register());  // the restart forgot the workers
   ASSERT_TRUE(IngestFrames(0, 700).ok());
   EXPECT_EQ(coordinator_->GetJob(*job)->tasks_total(), 1u);
 }

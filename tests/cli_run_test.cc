@@ -136,9 +136,9 @@ TEST(CliRun, FailedIngestCancelsItsJob) {
   fs::remove_all(store);
 }
 
-// Runs `stream` once cleanly, then again into another folder with `killed_flags` and kill -9
-// (nothing to clean up) as soon as its log shows `kill_at`, before any global step; then a
-// third run with `rerun_flags` over the killed one's folder. That run must resume job 1, say
+// Runs kitchen 1 min seed 3 once cleanly, then again into another folder with `killed_flags`
+// and kill -9 (nothing to clean up) as soon as its log shows `kill_at`, before any global step;
+// then a third run with `rerun_flags` over the killed one's folder. That run must resume job 1, say
 // `resumed_says` on stderr, and leave the objects of the clean run.
 void ExpectKilledRunFinishedByTheNext(const std::string& name, const std::vector<std::string>& killed_flags,
                                       const std::string& kill_at, const std::string& rerun_flags,
