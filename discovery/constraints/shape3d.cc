@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "absl/strings/str_cat.h"
 #include "discovery/constraints/options_json.h"
@@ -52,23 +57,40 @@ Prepared Prepare(const FpfhSet& set, size_t max) {
     p.descriptors.push_back(&d);
     if (with_centres) p.centres.push_back(set.centres[i]);
     Padded padded = Padded::Zero();
-    for (int b = 0; b < 33; ++b) {
-      padded[b] = d[b];
-      p.roots(static_cast<Eigen::Index>(k), b) = std::sqrt(std::max(d[b], 0.0f));
-    }
+    std::copy(d.begin(), d.end(), padded.data());
+    p.roots.row(static_cast<Eigen::Index>(k)) = padded.max(0.0f).sqrt().matrix().transpose();
     p.padded.push_back(padded);
   }
   p.root_norms = p.roots.rowwise().squaredNorm();
   return p;
 }
 
-// ChiSquaredDistance (features.h, in double) in float, four bins at a time: within a few 1e-7
-// of it (33 terms in [0, 1], each with a float's relative rounding), used to find the few
-// candidates for the nearest that ChiSquaredDistance then decides.
+// ChiSquaredDistance (features.h, in double) in float, used to find the few candidates for the
+// nearest that ChiSquaredDistance then decides. With SSE, four bins at a time and 1 / (a + b)
+// from the reciprocal estimate and one Newton step (relative error about 1e-7, no division);
+// bins whose sum is below 1e-30 are skipped (the estimate of a denormal's reciprocal is not
+// finite). Either way within about 1e-6 of the double: 33 terms in [0, 1], each off by a few
+// 1e-7 of its value.
 float FastChiSquared(const Padded& a, const Padded& b) {
+#if defined(__SSE2__)
+  const __m128 tiny = _mm_set1_ps(1e-30f), two = _mm_set1_ps(2.0f);
+  __m128 total = _mm_setzero_ps();
+  for (int k = 0; k < 36; k += 4) {
+    const __m128 x = _mm_loadu_ps(a.data() + k), y = _mm_loadu_ps(b.data() + k);
+    const __m128 sum = _mm_add_ps(x, y), difference = _mm_sub_ps(x, y);
+    __m128 inverse = _mm_rcp_ps(sum);
+    inverse = _mm_mul_ps(inverse, _mm_sub_ps(two, _mm_mul_ps(sum, inverse)));
+    const __m128 term = _mm_mul_ps(_mm_mul_ps(difference, difference), inverse);
+    total = _mm_add_ps(total, _mm_and_ps(_mm_cmpgt_ps(sum, tiny), term));
+  }
+  alignas(16) float lanes[4];
+  _mm_store_ps(lanes, total);
+  return 0.5f * ((lanes[0] + lanes[1]) + (lanes[2] + lanes[3]));
+#else
   const Padded s = a + b;
   const Padded d = a - b;
-  return 0.5f * (s > 0.0f).select(d.square() / s, 0.0f).sum();
+  return 0.5f * (s > 1e-30f).select(d.square() / s, 0.0f).sum();
+#endif
 }
 
 // Squared Hellinger distances H^2 = Σ(√a-√b)^2 = |√a|^2 + |√b|^2 - 2 √a·√b of every descriptor
@@ -83,19 +105,33 @@ struct HellingerMatrix {
     h.noalias() = -2.0f * a.roots * b.roots.transpose();
     h.colwise() += a.root_norms;
     h.rowwise() += b.root_norms.transpose();
+    ht = h.transpose();
+    // The smallest so far of each column, kept apart so that the inner loop runs over
+    // contiguous rows; strict < keeps the first nearest.
+    std::vector<float> column_min(h.data(), h.data() + columns);
     for (size_t i = 0; i < rows; ++i) {
+      const float* row = Row(i);
+      float row_min = row[0];
+      size_t nearest = 0;
       for (size_t j = 0; j < columns; ++j) {
-        const float v = at(i, j);
-        if (v < at(i, row_nearest[i])) row_nearest[i] = j;
-        if (v < at(column_nearest[j], j)) column_nearest[j] = i;
+        const float v = row[j];
+        if (v < row_min) {
+          row_min = v;
+          nearest = j;
+        }
+        if (v < column_min[j]) {
+          column_min[j] = v;
+          column_nearest[j] = i;
+        }
       }
+      row_nearest[i] = nearest;
     }
   }
-  float at(size_t i, size_t j) const {
-    return h(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j));
-  }
+  // H^2 of a's descriptor i to each of b's, and of b's descriptor j to each of a's.
+  const float* Row(size_t i) const { return h.data() + i * columns; }
+  const float* Column(size_t j) const { return ht.data() + j * rows; }
   size_t rows, columns;
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> h;
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> h, ht;
   std::vector<size_t> row_nearest, column_nearest;
 };
 
@@ -104,19 +140,50 @@ struct HellingerMatrix {
 class FastChiSquaredCache {
  public:
   FastChiSquaredCache(const Prepared& a, const Prepared& b)
-      : a_(a), b_(b), columns_(b.padded.size()), values_(a.padded.size() * columns_, -1.0f) {}
+      : a_(a), b_(b), columns_(b.padded.size()),
+        values_(new float[a.padded.size() * columns_]),
+        computed_((a.padded.size() * columns_ + 63) / 64, 0) {}
   float operator()(size_t row, size_t column) {
-    float& v = values_[row * columns_ + column];
-    if (v < 0.0f) v = FastChiSquared(a_.padded[row], b_.padded[column]);
-    return v;
+    const size_t k = row * columns_ + column;
+    uint64_t& word = computed_[k >> 6];
+    const uint64_t bit = uint64_t{1} << (k & 63);
+    if ((word & bit) == 0) {
+      values_[k] = FastChiSquared(a_.padded[row], b_.padded[column]);
+      word |= bit;
+    }
+    return values_[k];
   }
 
  private:
   const Prepared& a_;
   const Prepared& b_;
   size_t columns_;
-  std::vector<float> values_;  // -1: not computed yet
+  std::unique_ptr<float[]> values_;  // valid where computed_ has the bit
+  std::vector<uint64_t> computed_;   // one bit per (row, column)
 };
+
+// Calls visit(j), in ascending order, for each j < count with values[j] < reach. `visit` may
+// lower `reach`; later j are then tested against the lower value. Most values lie above reach:
+// with SSE, eight are compared at once and skipped together.
+template <typename Visit>
+void ForEachBelow(const float* values, size_t count, const float& reach, Visit visit) {
+  size_t j = 0;
+#if defined(__SSE2__)
+  for (; j + 8 <= count; j += 8) {
+    const __m128 limit = _mm_set1_ps(reach);
+    unsigned below = static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(_mm_loadu_ps(values + j), limit))) |
+                     static_cast<unsigned>(_mm_movemask_ps(_mm_cmplt_ps(_mm_loadu_ps(values + j + 4), limit))) << 4;
+    while (below != 0) {
+      const size_t k = j + static_cast<size_t>(__builtin_ctz(below));
+      below &= below - 1;
+      if (values[k] < reach) visit(k);
+    }
+  }
+#endif
+  for (; j < count; ++j) {
+    if (values[j] < reach) visit(j);
+  }
+}
 
 // Mean over `from` of the chi-squared distance to its nearest descriptor in `to`, exact: the
 // same double as taking ChiSquaredDistance to every descriptor of `to`. Each chi-squared term
@@ -129,27 +196,34 @@ class FastChiSquaredCache {
 //     distance, and the smallest of those is the answer.
 // kSlack and kTie exceed the float errors of H^2 and of the float distance (a few 1e-6) many
 // times over, so neither step drops the true nearest. The bounds assume what ComputeFpfh makes:
-// bins >= 0 summing to 1. hellinger(i, j) and fast(i, j) are H^2 and FastChiSquared of from's
-// i and to's j.
-template <typename Hellinger, typename Fast>
+// bins >= 0 summing to 1. hellinger_row(i)[j] and fast(i, j) are H^2 and FastChiSquared of
+// from's i and to's j.
+template <typename HellingerRow, typename Fast>
 double MeanNearestInDescriptorSpace(const Prepared& from, const Prepared& to,
-                                    const std::vector<size_t>& nearest, Hellinger hellinger,
-                                    Fast fast) {
+                                    const std::vector<size_t>& nearest,
+                                    HellingerRow hellinger_row, Fast fast) {
   constexpr float kSlack = 1e-4f;
   constexpr float kTie = 1e-4f;
   std::vector<std::pair<float, size_t>> close;  // (float distance, index in `to`)
+  const size_t count = to.descriptors.size();
   double total = 0.0;
   for (size_t i = 0; i < from.descriptors.size(); ++i) {
+    const float* hellinger = hellinger_row(i);
+    const size_t first = nearest[i];
     close.clear();
-    float best = fast(i, nearest[i]);
-    close.emplace_back(best, nearest[i]);
-    for (size_t j = 0; j < to.descriptors.size(); ++j) {
-      if (j == nearest[i] || hellinger(i, j) >= 2.0f * best + kSlack) continue;
+    float best = fast(i, first);
+    float reach = 2.0f * best + kSlack;  // H^2 from which no descriptor can beat `best`
+    close.emplace_back(best, first);
+    ForEachBelow(hellinger, count, reach, [&](size_t j) {
+      if (j == first) return;
       const float d = fast(i, j);
-      if (d > best + kTie) continue;
+      if (d > best + kTie) return;
       close.emplace_back(d, j);
-      best = std::min(best, d);
-    }
+      if (d < best) {
+        best = d;
+        reach = 2.0f * best + kSlack;
+      }
+    });
     double exact = std::numeric_limits<double>::infinity();
     for (const auto& [d, j] : close) {
       if (d <= best + kTie) exact = std::min(exact, ChiSquaredDistance(*from.descriptors[i], *to.descriptors[j]));
@@ -237,10 +311,10 @@ double Shape3dConstraint::EdgeProbability(const Candidate& a, const Candidate& b
     const HellingerMatrix m(pa, pb);
     FastChiSquaredCache fast(pa, pb);
     forward = MeanNearestInDescriptorSpace(
-        pa, pb, m.row_nearest, [&](size_t i, size_t j) { return m.at(i, j); },
+        pa, pb, m.row_nearest, [&](size_t i) { return m.Row(i); },
         [&](size_t i, size_t j) { return fast(i, j); });
     backward = MeanNearestInDescriptorSpace(
-        pb, pa, m.column_nearest, [&](size_t i, size_t j) { return m.at(j, i); },
+        pb, pa, m.column_nearest, [&](size_t j) { return m.Column(j); },
         [&](size_t i, size_t j) { return fast(j, i); });
   } else {
     // Centres are parallel to descriptors in every set ComputeFpfh makes; a set built otherwise
