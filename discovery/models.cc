@@ -39,8 +39,9 @@ class Aligner {
     if (!usable_) return;
     const CloudXyz::Ptr target = Subsampled(fixed, options.icp_max_points * 8);
     icp_.setInputTarget(target);
-    // Built once here; force_no_recompute keeps PCL from rebuilding it on every align().
-    auto tree = std::make_shared<DirectKdTree>();
+    // Built once here; force_no_recompute keeps PCL from rebuilding it on every align(). Its
+    // grid answers the queries with a correspondence within reach.
+    auto tree = std::make_shared<DirectKdTree>(options.icp_max_correspondence);
     tree->setInputCloud(target);
     icp_.setSearchMethodTarget(tree, /*force_no_recompute=*/true);
     icp_.setMaxCorrespondenceDistance(options.icp_max_correspondence);

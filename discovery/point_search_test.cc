@@ -55,6 +55,79 @@ TEST(DirectKdTree, NearestNeighboursAreThoseOfPclsKdTree) {
   EXPECT_EQ(got_d[0], 0.0f);
 }
 
+TEST(DirectKdTree, TheGridAnswersAsTheTreeDoesWithinReach) {
+  // Queries near the cloud, on a cell boundary, at the reach, and far away. Within the reach
+  // the grid's answer is the tree's point and float distance; beyond 1.25 reach it is a
+  // distance ICP drops.
+  const Cloud::Ptr cloud = RandomCloud(2000, 5);
+  Cloud queries = *RandomCloud(400, 6);
+  for (float x : {-0.3f, -0.1f, 0.0f, 0.02f, 0.1f, 0.3f}) queries.push_back(pcl::PointXYZ(x, 0.01f, -0.02f));
+  for (int i = 0; i < 50; ++i) {  // at exactly 1 cm from a cloud point, along x
+    const pcl::PointXYZ& p = (*cloud)[i * 7 + 1];
+    if (std::isfinite(p.x)) queries.push_back(pcl::PointXYZ(p.x + 0.01f, p.y, p.z));
+  }
+  DirectKdTree tree;
+  tree.setInputCloud(cloud);
+  int near = 0, far = 0;
+  for (const float reach : {0.004f, 0.01f, 0.05f}) {
+    DirectKdTree grid(reach);
+    grid.setInputCloud(cloud);
+    for (const auto& q : queries) {
+      if (!std::isfinite(q.x)) continue;
+      pcl::Indices want, got;
+      std::vector<float> want_d, got_d;
+      ASSERT_EQ(tree.nearestKSearch(q, 1, want, want_d), 1);
+      ASSERT_EQ(grid.nearestKSearch(q, 1, got, got_d), 1);
+      if (want_d[0] <= 1.25f * 1.25f * reach * reach * 0.999f) {
+        ++near;
+        EXPECT_EQ(got, want) << "reach " << reach << " query " << q;
+        EXPECT_EQ(got_d, want_d) << "reach " << reach << " query " << q;
+      } else {
+        ++far;
+        EXPECT_GT(got_d[0], reach * reach) << "reach " << reach << " query " << q;
+      }
+    }
+    // k > 1 is the tree's.
+    pcl::Indices want, got;
+    std::vector<float> want_d, got_d;
+    grid.nearestKSearch(queries[0], 5, got, got_d);
+    tree.nearestKSearch(queries[0], 5, want, want_d);
+    EXPECT_EQ(got, want);
+  }
+  EXPECT_GT(near, 600);
+  EXPECT_GT(far, 10);
+}
+
+TEST(DirectKdTree, AmongEquidistantPointsTheGridAnswersTheFirst) {
+  // 4 mm cells from x = -3 mm: the query's cell holds point 2 and is searched before the next
+  // cell, which holds point 1 at the same distance.
+  auto cloud = std::make_shared<Cloud>();
+  cloud->push_back(pcl::PointXYZ(0.5f, 0.0f, 0.0f));
+  cloud->push_back(pcl::PointXYZ(0.003f, 0.0f, 0.0f));
+  cloud->push_back(pcl::PointXYZ(-0.003f, 0.0f, 0.0f));
+  DirectKdTree grid(0.004f);
+  grid.setInputCloud(cloud);
+  pcl::Indices got;
+  std::vector<float> got_d;
+  ASSERT_EQ(grid.nearestKSearch(pcl::PointXYZ(0.0f, 0.0f, 0.0f), 1, got, got_d), 1);
+  EXPECT_EQ(got[0], 1);
+  EXPECT_EQ(got_d[0], 0.003f * 0.003f);
+}
+
+TEST(DirectKdTree, ACloudTooWideForTheGridStillAnswers) {
+  // 2 km across at 1 mm cells: no grid, the tree answers.
+  auto cloud = std::make_shared<Cloud>();
+  cloud->push_back(pcl::PointXYZ(-1000.0f, 0.0f, 0.0f));
+  cloud->push_back(pcl::PointXYZ(1000.0f, 1000.0f, 1000.0f));
+  cloud->push_back(pcl::PointXYZ(0.0f, 0.0f, 0.0005f));
+  DirectKdTree grid(0.001f);
+  grid.setInputCloud(cloud);
+  pcl::Indices got;
+  std::vector<float> got_d;
+  ASSERT_EQ(grid.nearestKSearch(pcl::PointXYZ(0.0f, 0.0f, 0.0f), 1, got, got_d), 1);
+  EXPECT_EQ(got[0], 2);
+}
+
 TEST(DirectKdTree, RadiusSearchFindsWhatPclsKdTreeFinds) {
   const Cloud::Ptr cloud = RandomCloud(2000, 3);
   const Cloud::Ptr queries = RandomCloud(200, 4);
