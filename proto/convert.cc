@@ -155,18 +155,40 @@ cv::Mat DecodeImage(const std::string& bytes) {
 
 // Metres to raw units: round(d * scale); 0 for no reading, non-finite, non-positive, and for
 // depths that do not fit below 65535 (which readers take as "no reading" too).
+uint16_t RawDepthUnits(float metres, double depth_scale) {
+  const double d = metres;
+  if (!(d > 0) || !std::isfinite(d)) return 0;  // NaN fails d > 0
+  const double units = d * depth_scale;
+  if (!(units < 65534.5)) return 0;  // std::round would give 65535 or more
+  // std::round for units >= 0 without the libm call: the whole part, plus one from a half up
+  // (units - whole is exact).
+  const uint32_t whole = static_cast<uint32_t>(units);
+  return static_cast<uint16_t>(whole + (units - static_cast<double>(whole) >= 0.5 ? 1u : 0u));
+}
+
 cv::Mat MetresToRawDepth(const cv::Mat& metres, double depth_scale) {
   cv::Mat raw(metres.size(), CV_16UC1);
   for (int r = 0; r < metres.rows; ++r) {
     const float* in = metres.ptr<float>(r);
     uint16_t* out = raw.ptr<uint16_t>(r);
-    for (int c = 0; c < metres.cols; ++c) {
-      const double d = in[c];
-      const double units = std::isfinite(d) && d > 0 ? std::round(d * depth_scale) : 0.0;
-      out[c] = units < 65535.0 ? static_cast<uint16_t>(units) : 0;
-    }
+    for (int c = 0; c < metres.cols; ++c) out[c] = RawDepthUnits(in[c], depth_scale);
   }
   return raw;
+}
+
+// RawBytes(MetresToRawDepth(metres, depth_scale)) in one pass.
+std::string RawDepthBytes(const cv::Mat& metres, double depth_scale) {
+  std::string out(static_cast<size_t>(metres.rows) * static_cast<size_t>(metres.cols) * 2, '\0');
+  char* dst = out.data();
+  for (int r = 0; r < metres.rows; ++r) {
+    const float* in = metres.ptr<float>(r);
+    for (int c = 0; c < metres.cols; ++c) {
+      const uint16_t units = RawDepthUnits(in[c], depth_scale);
+      *dst++ = static_cast<char>(units & 0xff);
+      *dst++ = static_cast<char>(units >> 8);
+    }
+  }
+  return out;
 }
 
 void ToProto(const discovery::FpfhSet& fpfh, v1::FpfhData* out) {
@@ -411,13 +433,13 @@ absl::StatusOr<v1::FrameData> EncodeFrame(const Frame& frame, const FrameEncodeO
         name, ": the colour image is ", frame.color.cols, "x", frame.color.rows,
         " but the depth image is ", frame.depth.cols, "x", frame.depth.rows));
   }
-  const cv::Mat raw_depth = MetresToRawDepth(frame.depth, options.depth_scale);
   if (options.encoding == v1::IMAGE_ENCODING_RAW) {
     data.set_encoding(v1::IMAGE_ENCODING_RAW);
     data.set_color(RawBytes(frame.color));
-    data.set_depth(RawBytes(raw_depth));
+    data.set_depth(RawDepthBytes(frame.depth, options.depth_scale));
     return data;
   }
+  const cv::Mat raw_depth = MetresToRawDepth(frame.depth, options.depth_scale);
   data.set_encoding(v1::IMAGE_ENCODING_PNG);
   absl::StatusOr<std::string> color = EncodePng(frame.color, options.png_compression, "colour");
   if (!color.ok()) return WithContext(color.status(), name);

@@ -454,6 +454,36 @@ TEST(FrameConversion, DepthRoundsToRawUnitsAndDropsWhatDoesNotFit) {
   EXPECT_FALSE(back->pose.has_value());  // the frame had none
 }
 
+TEST(FrameConversion, DepthRoundsHalvesUpInBothEncodingsAsStdRoundDoes) {
+  // At 4 units per metre these depths are exact halves of a unit, and 16383.625 m is 65534.5
+  // units, which rounds to 65535: no reading.
+  std::vector<float> depths = {0.125f, 0.375f, 0.625f, 1.875f, 16383.5f, 16383.625f};
+  const std::vector<float> expected_units = {1, 2, 3, 8, 65534, 0};
+  // And random depths against std::round itself.
+  std::mt19937 random(7);
+  std::uniform_real_distribution<float> metres(0.0f, 20000.0f);
+  for (int i = 0; i < 200; ++i) depths.push_back(metres(random));
+  const Frame frame = SmallFrame(depths);
+  for (const v1::ImageEncoding encoding : {v1::IMAGE_ENCODING_RAW, v1::IMAGE_ENCODING_PNG}) {
+    FrameEncodeOptions options;
+    options.depth_scale = 4.0;
+    options.encoding = encoding;
+    absl::StatusOr<v1::FrameData> data = EncodeFrame(frame, options);
+    ASSERT_TRUE(data.ok()) << data.status();
+    absl::StatusOr<Frame> back = DecodeFrame(*data, CameraOf(frame));
+    ASSERT_TRUE(back.ok()) << back.status();
+    for (size_t i = 0; i < depths.size(); ++i) {
+      double units = std::round(static_cast<double>(depths[i]) * 4.0);
+      if (i < expected_units.size()) {
+        EXPECT_EQ(units >= 65535.0 ? 0.0 : units, expected_units[i]);
+      }
+      if (units >= 65535.0) units = 0.0;
+      EXPECT_EQ(back->depth.at<float>(0, static_cast<int>(i)), static_cast<float>(units) * 0.25f)
+          << "pixel " << i << " (" << depths[i] << " m), encoding " << encoding;
+    }
+  }
+}
+
 TEST(FrameConversion, WithoutImagesCarriesOnlyTheMetadata) {
   Frame frame = SmallFrame({1.0f});
   frame.pose = Random(5).Pose();
