@@ -41,7 +41,8 @@ struct FpfhOptions {
   // Keep at most this many descriptors, evenly spread: entries k * n / max of the n computed,
   // k = 0..max-1 (the subset Θ3D takes with the same max_descriptors, so its answers do not
   // change). 0 = all. Default 0. The global step sets Θ3D's max_descriptors: a partial model's
-  // 3 mm set has thousands of descriptors (about 1.4 MB), of which Θ3D reads 128.
+  // 3 mm set has thousands of descriptors (about 1.4 MB), of which Θ3D reads 128. The local
+  // step does the same when it is left at 0 (pipeline::NodeFeatures).
   int max_descriptors = 0;
 
   // {v, 2v, 2.5v}.

@@ -12,6 +12,7 @@
 #include "common/status_macros.h"
 #include "common/thread_pool.h"
 #include "discovery/candidate_generator.h"
+#include "discovery/constraints/shape3d.h"
 #include "discovery/registry.h"
 
 namespace lrod::pipeline {
@@ -146,15 +147,29 @@ absl::StatusOr<std::vector<Candidate>> FrameCandidates(const discovery::Candidat
   return candidates;
 }
 
+discovery::FeatureOptions NodeFeatures(const PipelineOptions& options) {
+  discovery::FeatureOptions features = options.features;
+  if (features.local_fpfh.max_descriptors == 0) {
+    discovery::Shape3dConstraint::Options shape3d;
+    if (options.local.constraint_options.contains(discovery::Shape3dConstraint::kName)) {
+      shape3d = options.local.constraint_options.at(discovery::Shape3dConstraint::kName)
+                    .get<discovery::Shape3dConstraint::Options>();
+    }
+    features.local_fpfh.max_descriptors = shape3d.max_descriptors;
+  }
+  return features;
+}
+
 void ComputeNodeFeatures(std::span<Candidate> candidates, const BoundExpression& local_theta,
                          const PipelineOptions& options) {
   const std::vector<BoundExpression> conjuncts = local_theta.Conjuncts();
   const double p_min = options.local.csg.p_min;
+  const discovery::FeatureOptions features = NodeFeatures(options);
   for (Candidate& c : candidates) {
     const bool can_be_a_node = std::all_of(conjuncts.begin(), conjuncts.end(), [&](const BoundExpression& e) {
       return e.NodeProbability(c, p_min, nullptr) > p_min;
     });
-    if (can_be_a_node) discovery::ComputeMissingFeatures(c, options.features);
+    if (can_be_a_node) discovery::ComputeMissingFeatures(c, features);
   }
 }
 

@@ -130,8 +130,14 @@ struct SequenceOutput {
   std::vector<MemberCandidate> members;  // ordered by id
   uint64_t candidates = 0;
 };
-// Computes the features of options.features that candidates lack (FrameCandidates leaves out
-// the local FPFH) for those whose node probability under every top-level conjunct of
+// options.features as ComputeNodeFeatures computes them: a local FPFH left uncapped
+// (local_fpfh.max_descriptors 0, the default) keeps the descriptors Θ3D of Θlocal reads, at
+// most its max_descriptors (default 128). That is the subset Θ3D would take of them all
+// (FpfhOptions::max_descriptors), so the answers are the same, for less work and memory.
+discovery::FeatureOptions NodeFeatures(const PipelineOptions& options);
+
+// Computes the features of NodeFeatures(options) that candidates lack (FrameCandidates leaves
+// out the local FPFH) for those whose node probability under every top-level conjunct of
 // `local_theta` exceeds the CSG's p_min: under either cascade rule the CSG keeps no other
 // node, and node constraints read no FPFH.
 void ComputeNodeFeatures(std::span<discovery::Candidate> candidates,

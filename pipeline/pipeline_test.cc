@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "dataset/open_dataset.h"
+#include "discovery/constraints/shape3d.h"
 #include "discovery/features.h"
 #include "discovery/registry.h"
 
@@ -64,8 +65,9 @@ TEST(FrameCandidates, DropsTheWorldCopyOnlyWhereCameraPointsRemain) {
   EXPECT_EQ(world_only.points_world, (*made)[1].points_world);
 }
 
-// RunSequence computes the local FPFH only for candidates that can pass the node constraints;
-// the partial models and every counter equal those of candidates that had it from the start.
+// RunSequence computes the local FPFH only for candidates that can pass the node constraints,
+// and only the descriptors Θ3D reads; the partial models and every counter equal those of
+// candidates that had all of it from the start.
 TEST(RunSequence, DeferredFpfhGivesTheSameLocalStep) {
   auto dataset = OpenDataset("sim:kitchen?minutes=0.1&seed=2&width=320&height=240");
   ASSERT_TRUE(dataset.ok()) << dataset.status();
@@ -112,6 +114,7 @@ TEST(RunSequence, DeferredFpfhGivesTheSameLocalStep) {
     if (!c.features.fpfh_1cm.empty()) with_fpfh.insert(c.id);
   }
 
+  const std::vector<Candidate> kept = deferred, full = upfront;
   auto a = RunSequence(std::move(deferred), *theta, options);
   auto b = RunSequence(std::move(upfront), *theta, options);
   ASSERT_TRUE(a.ok() && b.ok());
@@ -119,6 +122,23 @@ TEST(RunSequence, DeferredFpfhGivesTheSameLocalStep) {
   for (const auto& pm : b->local.partial_models) {
     for (uint64_t id : pm.candidate_ids) EXPECT_TRUE(with_fpfh.contains(id)) << id;
   }
+  // The deferred sets are capped at what Θ3D reads (NodeFeatures), the upfront ones are not;
+  // Θ3D answers the same on both.
+  const discovery::Shape3dConstraint shape3d{discovery::Shape3dConstraint::Options{}};
+  size_t capped = 0, compared = 0;
+  for (size_t i = 0; i < kept.size(); ++i) {
+    if (kept[i].features.fpfh_1cm.empty()) continue;
+    EXPECT_LE(kept[i].features.fpfh_1cm.descriptors.size(), 128u);
+    capped += full[i].features.fpfh_1cm.descriptors.size() > 128;
+    for (size_t j = i + 1; j < kept.size() && j < i + 40; ++j) {
+      if (kept[j].features.fpfh_1cm.empty()) continue;
+      EXPECT_EQ(shape3d.EdgeProbability(kept[i], kept[j]), shape3d.EdgeProbability(full[i], full[j]))
+          << kept[i].id << " " << kept[j].id;
+      ++compared;
+    }
+  }
+  EXPECT_GT(capped, 0u);
+  EXPECT_GT(compared, 100u);
   EXPECT_EQ(a->local.counters.ToJson(), b->local.counters.ToJson());
   ASSERT_EQ(a->local.partial_models.size(), b->local.partial_models.size());
   for (size_t k = 0; k < a->local.partial_models.size(); ++k) {
