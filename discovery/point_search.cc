@@ -107,7 +107,7 @@ int64_t DirectKdTree::GridNearest(const float query[3], float* squared_distance)
   int centre[3];
   for (int a = 0; a < 3; ++a) {
     const float c = std::floor((query[a] - grid_origin_[a]) / cell_size_);
-    // No cell within reach of the query: the tree answers.
+    // More than kSearchedRings cells from every cell along this axis: nothing near.
     if (!(c >= static_cast<float>(-kSearchedRings) && c < static_cast<float>(grid_dims_[a] + kSearchedRings))) {
       return kNoneNear;
     }
