@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <pcl/point_cloud.h>
@@ -98,34 +100,35 @@ TEST(DirectKdTree, TheGridAnswersAsTheTreeDoesWithinReach) {
   EXPECT_GT(far, 10);
 }
 
-TEST(DirectKdTree, AmongEquidistantPointsTheGridAnswersTheFirst) {
-  // 4 mm cells from x = -3 mm: the query's cell holds point 2 and is searched before the next
-  // cell, which holds point 1 at the same distance.
+// The grid tree's single nearest for `query` on a cloud of `points`: (index, squared distance).
+std::pair<pcl::index_t, float> GridNearest(const std::vector<pcl::PointXYZ>& points, float reach,
+                                           const pcl::PointXYZ& query) {
   auto cloud = std::make_shared<Cloud>();
-  cloud->push_back(pcl::PointXYZ(0.5f, 0.0f, 0.0f));
-  cloud->push_back(pcl::PointXYZ(0.003f, 0.0f, 0.0f));
-  cloud->push_back(pcl::PointXYZ(-0.003f, 0.0f, 0.0f));
-  DirectKdTree grid(0.004f);
+  for (const auto& p : points) cloud->push_back(p);
+  DirectKdTree grid(reach);
   grid.setInputCloud(cloud);
   pcl::Indices got;
   std::vector<float> got_d;
-  ASSERT_EQ(grid.nearestKSearch(pcl::PointXYZ(0.0f, 0.0f, 0.0f), 1, got, got_d), 1);
-  EXPECT_EQ(got[0], 1);
-  EXPECT_EQ(got_d[0], 0.003f * 0.003f);
+  EXPECT_EQ(grid.nearestKSearch(query, 1, got, got_d), 1);
+  if (got.size() != 1) return {-1, 0.0f};
+  return {got[0], got_d[0]};
+}
+
+TEST(DirectKdTree, AmongEquidistantPointsTheGridAnswersTheFirst) {
+  // 4 mm cells from x = -3 mm: the query's cell holds point 2 and is searched before the next
+  // cell, which holds point 1 at the same distance.
+  const auto [index, squared_distance] = GridNearest(
+      {{0.5f, 0.0f, 0.0f}, {0.003f, 0.0f, 0.0f}, {-0.003f, 0.0f, 0.0f}}, 0.004f, {0.0f, 0.0f, 0.0f});
+  EXPECT_EQ(index, 1);
+  EXPECT_EQ(squared_distance, 0.003f * 0.003f);
 }
 
 TEST(DirectKdTree, ACloudTooWideForTheGridStillAnswers) {
   // 2 km across at 1 mm cells: no grid, the tree answers.
-  auto cloud = std::make_shared<Cloud>();
-  cloud->push_back(pcl::PointXYZ(-1000.0f, 0.0f, 0.0f));
-  cloud->push_back(pcl::PointXYZ(1000.0f, 1000.0f, 1000.0f));
-  cloud->push_back(pcl::PointXYZ(0.0f, 0.0f, 0.0005f));
-  DirectKdTree grid(0.001f);
-  grid.setInputCloud(cloud);
-  pcl::Indices got;
-  std::vector<float> got_d;
-  ASSERT_EQ(grid.nearestKSearch(pcl::PointXYZ(0.0f, 0.0f, 0.0f), 1, got, got_d), 1);
-  EXPECT_EQ(got[0], 2);
+  const auto [index, squared_distance] = GridNearest(
+      {{-1000.0f, 0.0f, 0.0f}, {1000.0f, 1000.0f, 1000.0f}, {0.0f, 0.0f, 0.0005f}}, 0.001f, {0.0f, 0.0f, 0.0f});
+  EXPECT_EQ(index, 2);
+  EXPECT_EQ(squared_distance, 0.0005f * 0.0005f);
 }
 
 TEST(DirectKdTree, RadiusSearchFindsWhatPclsKdTreeFinds) {
