@@ -152,8 +152,14 @@ discovery::FeatureOptions NodeFeatures(const PipelineOptions& options) {
   if (features.local_fpfh.max_descriptors == 0) {
     discovery::Shape3dConstraint::Options shape3d;
     if (options.local.constraint_options.contains(discovery::Shape3dConstraint::kName)) {
-      shape3d = options.local.constraint_options.at(discovery::Shape3dConstraint::kName)
-                    .get<discovery::Shape3dConstraint::Options>();
+      try {
+        shape3d = options.local.constraint_options.at(discovery::Shape3dConstraint::kName)
+                      .get<discovery::Shape3dConstraint::Options>();
+      } catch (const nlohmann::json::exception&) {
+        // Parsing Θlocal refused these options before any candidate was made; should they be
+        // bad here anyway, every descriptor is kept, which gives the same answers.
+        return features;
+      }
     }
     features.local_fpfh.max_descriptors = shape3d.max_descriptors;
   }
