@@ -67,9 +67,11 @@ double Noise(uint32_t i) {
 }
 
 // The table (kTableHeight, |x| <= 0.8, -0.3 <= y <= kWallY), the wall behind it, two boxes and
-// a ball on it, seen from `eye` looking at `target`.
+// a ball on it, seen from `eye` looking at `target`. With a `cove_radius`, a quarter cylinder of
+// that radius joins the table to the wall (part of the table in `truth`).
 RenderedScene RenderTabletop(bool with_objects = true, const Eigen::Vector3d& eye_at = {0.0, -0.5, 1.45},
-                             const Eigen::Vector3d& target = {0.0, 0.35, kTableHeight}) {
+                             const Eigen::Vector3d& target = {0.0, 0.35, kTableHeight},
+                             double cove_radius = 0.0) {
   RenderedScene scene;
   scene.intrinsics = CameraIntrinsics::KinectAt(640, 480);
   scene.pose = LookAt(eye_at, target);
@@ -93,6 +95,9 @@ RenderedScene RenderTabletop(bool with_objects = true, const Eigen::Vector3d& ey
   const Eigen::Vector3d light = Eigen::Vector3d(-1.0, -2.0, 3.0).normalized();
   const Eigen::Vector3d eye = scene.pose.translation();
   const Eigen::Matrix3d rotation = scene.pose.linear();
+  // The cove's axis runs along x at (cove_y, cove_z); the table ends and the wall starts there.
+  const double cove_y = kWallY - cove_radius;
+  const double cove_z = kTableHeight + cove_radius;
 
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
@@ -115,15 +120,30 @@ RenderedScene RenderTabletop(bool with_objects = true, const Eigen::Vector3d& ey
       if (std::abs(dir.z()) > 1e-9) {  // table top
         const double t = (kTableHeight - eye.z()) / dir.z();
         const Eigen::Vector3d p = eye + t * dir;
-        if (std::abs(p.x()) <= 0.8 && p.y() >= -0.3 && p.y() <= kWallY) {
+        if (std::abs(p.x()) <= 0.8 && p.y() >= -0.3 && p.y() <= cove_y) {
           consider(t, kTable, Eigen::Vector3d::UnitZ(), {205, 170, 125});
         }
       }
       if (std::abs(dir.y()) > 1e-9) {  // wall, facing the camera
         const double t = (kWallY - eye.y()) / dir.y();
         const Eigen::Vector3d p = eye + t * dir;
-        if (std::abs(p.x()) <= 2.0 && p.z() >= kTableHeight && p.z() <= 2.5) {
+        if (std::abs(p.x()) <= 2.0 && p.z() >= cove_z && p.z() <= 2.5) {
           consider(t, kWall, -Eigen::Vector3d::UnitY(), {235, 235, 225});
+        }
+      }
+      if (cove_radius > 0.0) {  // the concave side of the cylinder: where the ray leaves it
+        const double ey = eye.y() - cove_y;
+        const double ez = eye.z() - cove_z;
+        const double a = dir.y() * dir.y() + dir.z() * dir.z();
+        const double b = ey * dir.y() + ez * dir.z();
+        const double disc = b * b - a * (ey * ey + ez * ez - cove_radius * cove_radius);
+        if (a > 1e-12 && disc >= 0.0) {
+          const double t = (-b + std::sqrt(disc)) / a;
+          const Eigen::Vector3d p = eye + t * dir;
+          if (std::abs(p.x()) <= 0.8 && p.y() >= cove_y && p.z() <= cove_z) {
+            const Eigen::Vector3d inward(0.0, cove_y - p.y(), cove_z - p.z());
+            consider(t, kTable, inward / cove_radius, {205, 170, 125});
+          }
         }
       }
       for (const Box& box : boxes) {  // slab test
@@ -201,6 +221,18 @@ std::pair<uint16_t, double> Majority(const Candidate& c, const std::vector<uint1
   return {best->first, static_cast<double>(best->second) / c.pixels.size()};
 }
 
+// The majority objects of the candidates, each expected pure (> 80% of its pixels on it).
+std::set<uint16_t> ObjectsOfPureCandidates(const std::vector<Candidate>& candidates,
+                                           const std::vector<uint16_t>& truth) {
+  std::set<uint16_t> found;
+  for (const Candidate& c : candidates) {
+    const auto [id, share] = Majority(c, truth);
+    EXPECT_GT(share, 0.8) << "candidate " << c.id << " of object " << id;
+    found.insert(id);
+  }
+  return found;
+}
+
 int PixelsOf(const std::vector<uint16_t>& truth, uint16_t id) {
   return static_cast<int>(std::count(truth.begin(), truth.end(), id));
 }
@@ -268,14 +300,32 @@ TEST(PlaneCandidateGenerator, FindsATableSeenAtAGrazingAngleByItsHeight) {
   const std::optional<SupportPlane> table = table_of(*after);
   ASSERT_TRUE(table.has_value());
   EXPECT_NEAR(table->d, 0.15, 0.01);
-  std::set<uint16_t> found;
-  for (const Candidate& c : *after) {
-    const auto [id, share] = Majority(c, scene.truth);
-    EXPECT_GT(share, 0.8) << "candidate " << c.id << " of object " << id;
-    found.insert(id);
-  }
+  const std::set<uint16_t> found = ObjectsOfPureCandidates(*after, scene.truth);
   EXPECT_TRUE(found.contains(kRedBox));
   EXPECT_TRUE(found.contains(kBlueBox));
+}
+
+// A rounded cove joins the table to the wall, so normals blend from up to the wall's across it
+// and one smooth region holds both: no plane fits it. The table is still found, from the
+// region's cells that face up, and the objects on it come out as pure candidates.
+TEST(PlaneCandidateGenerator, FindsATableThatBendsIntoTheWallBehindIt) {
+  const RenderedScene scene = RenderTabletop(true, {0.0, -0.5, 1.45}, {0.0, 0.8, 0.9}, 0.2);
+  const Eigen::Vector3f up_camera = (scene.pose.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
+  auto generator = MakeGenerator("planes");
+  ASSERT_NE(generator, nullptr);
+  auto candidates = generator->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  ASSERT_TRUE(candidates.ok()) << candidates.status();
+  ASSERT_FALSE(candidates->empty());
+  const SupportPlane* table = nullptr;
+  for (const SupportPlane& p : candidates->front().support_planes) {
+    if (!p.vertical && AngleDeg(p.normal, up_camera) < 2.0) table = &p;
+  }
+  ASSERT_NE(table, nullptr);
+  EXPECT_NEAR(table->d, 1.45 - kTableHeight, 0.005);
+  const std::set<uint16_t> found = ObjectsOfPureCandidates(*candidates, scene.truth);
+  EXPECT_TRUE(found.contains(kRedBox));
+  EXPECT_TRUE(found.contains(kBlueBox));
+  EXPECT_TRUE(found.contains(kBall));
 }
 
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {

@@ -444,6 +444,38 @@ DetectedPlane PlaneWithHull(const CellGrid& grid, const std::vector<int>& inlier
   return plane;
 }
 
+// Among the cells of a region whose normals lie within acos(cos_up) of `up`, those within
+// acos(cos_agree) of their most common normal: the normal of up to 256 evenly spaced such cells
+// that most of up to 2048 evenly spaced ones agree with (ties: the first).
+std::vector<int> DominantNormalCells(const CellGrid& grid, const std::vector<int>& region,
+                                     const Eigen::Vector3f& up, float cos_up, float cos_agree) {
+  std::vector<int> with_normal;
+  for (int c : region) {
+    if (grid.HasNormal(c) && grid.normals[c].dot(up) >= cos_up) with_normal.push_back(c);
+  }
+  if (with_normal.empty()) return {};
+  const size_t candidate_stride = std::max<size_t>(1, with_normal.size() / 256);
+  const size_t voter_stride = std::max<size_t>(1, with_normal.size() / 2048);
+  Eigen::Vector3f best = grid.normals[with_normal.front()];
+  size_t best_votes = 0;
+  for (size_t k = 0; k < with_normal.size(); k += candidate_stride) {
+    const Eigen::Vector3f& n = grid.normals[with_normal[k]];
+    size_t votes = 0;
+    for (size_t v = 0; v < with_normal.size(); v += voter_stride) {
+      votes += grid.normals[with_normal[v]].dot(n) >= cos_agree;
+    }
+    if (votes > best_votes) {
+      best_votes = votes;
+      best = n;
+    }
+  }
+  std::vector<int> agreeing;
+  for (int c : with_normal) {
+    if (grid.normals[c].dot(best) >= cos_agree) agreeing.push_back(c);
+  }
+  return agreeing;
+}
+
 }  // namespace
 
 std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
@@ -456,6 +488,18 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   // Inliers may deviate more in normal than neighbours do from each other.
   const float cos_inlier = static_cast<float>(std::cos(std::min(
       90.0, std::max(25.0, 3.0 * options.smooth_angle_deg)) * kDegToRad));
+  // Cells on one side of a crease agree in normal within twice the smoothness angle.
+  const float cos_seed = static_cast<float>(std::cos(2.0 * options.smooth_angle_deg * kDegToRad));
+  // Up as known before any plane is found: the given one, else the camera's hint and its tilt.
+  const bool up_known = known_up.squaredNorm() >= 0.5f;
+  const Eigen::Vector3f up_guess =
+      up_known ? known_up
+               : Eigen::Vector3d(options.camera_up_hint[0], options.camera_up_hint[1],
+                                 options.camera_up_hint[2])
+                     .normalized()
+                     .cast<float>();
+  const float cos_up_guess = static_cast<float>(std::cos(
+      (up_known ? options.orientation_tolerance_deg : options.max_camera_tilt_deg) * kDegToRad));
 
   // 1. Smooth regions: neighbours with nearly equal normals, each on the other's tangent plane.
   DisjointSets sets(n);
@@ -499,7 +543,14 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   const double pixel_area_per_m2 = 1.0 / (static_cast<double>(grid.fx) * grid.fy);
   std::vector<uint8_t> claimed(n, 0);
   std::vector<DetectedPlane> planes;
-  for (const std::vector<int>& region : regions) {
+  // A smooth region can bend round a concave crease, through the blended normals along it (a
+  // counter top into the wall behind): no plane fits it, and the band below may keep both
+  // sides and then lose both. Such a bent region is tried instead from the cells that share its
+  // most common up-facing normal: the horizontal supports are what the candidates need.
+  std::vector<uint8_t> in_seed(n, 0);
+  // Tries one region: from `fit`, its plane, or when bent from its dominant up-facing normal.
+  // Returns what is left of a bent region for another try.
+  auto try_region = [&](const std::vector<int>& region, bool bent, PlaneFit fit) {
     int already = 0;
     double approx_area = 0.0;
     for (int c : region) {
@@ -510,15 +561,31 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       const float view = std::max(0.2f, std::abs(grid.normals[c].dot(p.normalized())));
       approx_area += cell_pixels * p.z() * p.z() * pixel_area_per_m2 / view;
     }
-    if (2 * already > static_cast<int>(region.size())) continue;
-    if (approx_area < 0.5 * options.min_plane_area) continue;
-    PlaneFit fit = FitPlane(grid, region);
-    if (!fit.ok) continue;
+    if (2 * already > static_cast<int>(region.size())) return std::vector<int>{};
+    if (approx_area < 0.5 * options.min_plane_area) return std::vector<int>{};
+    std::vector<int> seed;
+    if (bent) {
+      seed = DominantNormalCells(grid, region, up_guess, cos_up_guess, cos_seed);
+      if (static_cast<int>(seed.size()) < options.min_plane_cells) return std::vector<int>{};
+      fit = FitPlane(grid, seed);
+    }
+    if (!fit.ok) return std::vector<int>{};
+    auto rest_of_region = [&]() {
+      std::vector<int> rest;
+      if (!bent) return rest;
+      for (int c : seed) in_seed[c] = 1;
+      for (int c : region) {
+        if (!claimed[c] && !in_seed[c]) rest.push_back(c);
+      }
+      for (int c : seed) in_seed[c] = 0;
+      return rest;
+    };
     // Smooth regions can creep over rounded edges onto objects: trim the region to a band
     // around its plane that shrinks with the fit's residual, then refit.
+    const size_t fitted = bent ? seed.size() : region.size();
     std::vector<int> core;
     float band = 2.0f * fit.rms;
-    size_t fit_cells = region.size();
+    size_t fit_cells = fitted;
     for (int iteration = 0; iteration < 4 && fit.ok; ++iteration) {
       core.clear();
       for (int c : region) {
@@ -534,7 +601,7 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       if (fit_cells == previous) break;  // converged
     }
     // A curved surface (a bowl, a large cylinder) has no plane through most of its cells.
-    if (!fit.ok || 5 * core.size() < 2 * region.size()) continue;
+    if (!fit.ok || 5 * core.size() < 2 * fitted) return rest_of_region();
     std::vector<int> inliers;
     for (int iteration = 0; iteration < 2; ++iteration) {
       inliers.clear();
@@ -550,12 +617,26 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       if (!refit.ok) break;
       fit = refit;
     }
-    if (static_cast<int>(inliers.size()) < options.min_plane_cells) continue;
+    if (static_cast<int>(inliers.size()) < options.min_plane_cells) return rest_of_region();
 
     DetectedPlane plane = PlaneWithHull(grid, inliers, fit.normal, fit.d, fit.centroid);
-    if (plane.hull.size() < 3 || plane.area < options.min_plane_area) continue;
+    if (plane.hull.size() < 3 || plane.area < options.min_plane_area) return rest_of_region();
     for (int c : inliers) claimed[c] = 1;
     planes.push_back(std::move(plane));
+    return rest_of_region();
+  };
+  // A bent region holds a few surfaces at most: what is left after its first try is tried
+  // again as a region of its own, bent or not.
+  constexpr int kTriesPerRegion = 3;
+  for (const std::vector<int>& region : regions) {
+    std::vector<int> rest = region;
+    for (int tries = 0; tries < kTriesPerRegion &&
+                        static_cast<int>(rest.size()) >= options.min_plane_cells;
+         ++tries) {
+      const PlaneFit fit = FitPlane(grid, rest);
+      const bool bent = fit.ok && fit.rms > PlaneTolerance(tol_abs, tol_m2, fit.centroid.z());
+      rest = try_region(rest, bent, fit);
+    }
   }
   std::stable_sort(planes.begin(), planes.end(), [](const DetectedPlane& a, const DetectedPlane& b) {
     return a.plane.inliers > b.plane.inliers;
