@@ -548,9 +548,9 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   // sides and then lose both. Such a bent region is tried instead from the cells that share its
   // most common up-facing normal: the horizontal supports are what the candidates need.
   std::vector<uint8_t> in_seed(n, 0);
-  // Tries one region: from `fit`, its plane, or when bent from its dominant up-facing normal.
+  // Tries one region: from its plane, or when bent from its dominant up-facing normal.
   // Returns what is left of a bent region for another try.
-  auto try_region = [&](const std::vector<int>& region, bool bent, PlaneFit fit) {
+  auto try_region = [&](const std::vector<int>& region) {
     int already = 0;
     double approx_area = 0.0;
     for (int c : region) {
@@ -563,6 +563,8 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     }
     if (2 * already > static_cast<int>(region.size())) return std::vector<int>{};
     if (approx_area < 0.5 * options.min_plane_area) return std::vector<int>{};
+    PlaneFit fit = FitPlane(grid, region);
+    const bool bent = fit.ok && fit.rms > PlaneTolerance(tol_abs, tol_m2, fit.centroid.z());
     std::vector<int> seed;
     if (bent) {
       seed = DominantNormalCells(grid, region, up_guess, cos_up_guess, cos_seed);
@@ -633,9 +635,7 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     for (int tries = 0; tries < kTriesPerRegion &&
                         static_cast<int>(rest.size()) >= options.min_plane_cells;
          ++tries) {
-      const PlaneFit fit = FitPlane(grid, rest);
-      const bool bent = fit.ok && fit.rms > PlaneTolerance(tol_abs, tol_m2, fit.centroid.z());
-      rest = try_region(rest, bent, fit);
+      rest = try_region(rest);
     }
   }
   std::stable_sort(planes.begin(), planes.end(), [](const DetectedPlane& a, const DetectedPlane& b) {
