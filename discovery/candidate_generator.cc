@@ -179,6 +179,7 @@ absl::Status PlaneSearchOptions::Validate() const {
   }
   LROD_RETURN_IF_ERROR(InRange(hull_margin, 0.0, 10.0, "planes.hull_margin"));
   LROD_RETURN_IF_ERROR(InRange(grazing_angle_deg, 0.0, 45.0, "planes.grazing_angle_deg"));
+  LROD_RETURN_IF_ERROR(InRange(min_support_spacing, 0.0, 1.0, "planes.min_support_spacing"));
   return absl::OkStatus();
 }
 
@@ -194,7 +195,8 @@ void to_json(nlohmann::json& j, const PlaneSearchOptions& o) {
        {"orientation_tolerance_deg", o.orientation_tolerance_deg},
        {"find_vertical", o.find_vertical},
        {"hull_margin", o.hull_margin},
-       {"grazing_angle_deg", o.grazing_angle_deg}};
+       {"grazing_angle_deg", o.grazing_angle_deg},
+       {"min_support_spacing", o.min_support_spacing}};
 }
 
 void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
@@ -202,7 +204,7 @@ void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
                     {"smooth_angle_deg", "inlier_distance", "inlier_distance_per_m2",
                      "min_plane_area", "min_plane_cells", "world_up", "camera_up_hint",
                      "max_camera_tilt_deg", "orientation_tolerance_deg", "find_vertical",
-                     "hull_margin", "grazing_angle_deg"},
+                     "hull_margin", "grazing_angle_deg", "min_support_spacing"},
                     "planes");
   o.smooth_angle_deg = j.value("smooth_angle_deg", o.smooth_angle_deg);
   o.inlier_distance = j.value("inlier_distance", o.inlier_distance);
@@ -223,6 +225,7 @@ void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
   o.find_vertical = j.value("find_vertical", o.find_vertical);
   o.hull_margin = j.value("hull_margin", o.hull_margin);
   o.grazing_angle_deg = j.value("grazing_angle_deg", o.grazing_angle_deg);
+  o.min_support_spacing = j.value("min_support_spacing", o.min_support_spacing);
 }
 
 // ---- PlaneCandidateGenerator -----------------------------------------------------------------
@@ -231,6 +234,7 @@ absl::Status PlaneCandidateGenerator::Options::Validate() const {
   LROD_RETURN_IF_ERROR(segmentation.Validate());
   LROD_RETURN_IF_ERROR(planes.Validate());
   LROD_RETURN_IF_ERROR(InRange(max_height, 1e-3, 100.0, "max_height"));
+  LROD_RETURN_IF_ERROR(InRange(max_height_vertical, 1e-3, 100.0, "max_height_vertical"));
   return absl::OkStatus();
 }
 
@@ -238,15 +242,17 @@ void to_json(nlohmann::json& j, const PlaneCandidateGenerator::Options& o) {
   j = {{"segmentation", o.segmentation},
        {"planes", o.planes},
        {"max_height", o.max_height},
+       {"max_height_vertical", o.max_height_vertical},
        {"join_container_insides", o.join_container_insides}};
 }
 
 void from_json(const nlohmann::json& j, PlaneCandidateGenerator::Options& o) {
-  RejectUnknownKeys(j, {"segmentation", "planes", "max_height", "join_container_insides"},
+  RejectUnknownKeys(j, {"segmentation", "planes", "max_height", "max_height_vertical", "join_container_insides"},
                     "planes generator options");
   if (j.contains("segmentation")) from_json(j.at("segmentation"), o.segmentation);
   if (j.contains("planes")) from_json(j.at("planes"), o.planes);
   o.max_height = j.value("max_height", o.max_height);
+  o.max_height_vertical = j.value("max_height_vertical", o.max_height_vertical);
   o.join_container_insides = j.value("join_container_insides", o.join_container_insides);
 }
 
@@ -270,8 +276,10 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
                                      (*search.world_up)[2]);
       up = (frame.pose->rotation().transpose() * world_up.normalized()).cast<float>();
     }
-    const std::vector<internal::DetectedPlane> planes =
-        internal::DetectSupportPlanes(grid, search, up);
+    std::vector<internal::DetectedPlane> planes = internal::DetectSupportPlanes(grid, search, up);
+    internal::DropFacesOfObjects(grid, planes, static_cast<float>(search.min_support_spacing),
+                                 static_cast<float>(options_.max_height),
+                                 static_cast<float>(search.inlier_distance));
 
     // Each cell: on a plane, between a plane and max_height above it (inside a horizontal
     // plane's hull), or neither.
@@ -280,6 +288,7 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
     const float tol_m2 = static_cast<float>(search.inlier_distance_per_m2);
     const float margin = static_cast<float>(search.hull_margin);
     const float max_height = static_cast<float>(options_.max_height);
+    const float max_height_vertical = static_cast<float>(options_.max_height_vertical);
     std::vector<internal::CellKind> kind(n, internal::CellKind::kInvalid);
     std::vector<uint8_t> mask(n, 0);
     for (int c = 0; c < n; ++c) {
@@ -295,7 +304,7 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
             on_plane = true;
             break;
           }
-        } else if (h > 0.0f && h <= max_height && !above) {
+        } else if (h > 0.0f && h <= (plane.plane.vertical ? max_height_vertical : max_height) && !above) {
           above = plane.plane.vertical || plane.InsideHull(p, margin);
         }
       }

@@ -21,6 +21,8 @@
 //      or vertical. Up comes from the pose and world_up, else from the largest plane near the
 //      image's up direction. A table seen at a grazing angle, whose normals and depth
 //      continuity fail, is found by the height of its cells along up (grazing_angle_deg).
+//      Large flat faces of objects standing on a support (a keyboard's top, a monitor's
+//      screen) are no supports (min_support_spacing).
 //   3. Cells between a plane and max_height above it (inside a horizontal plane's convex hull)
 //      are the foreground; cells on a plane are not.
 //   4. Segments: depth-continuous neighbours, cut at concave creases, then a colour
@@ -35,10 +37,13 @@
 //
 // Objectness (Candidate::objectness, [0, 1]) = separation * size plausibility, where
 //   separation       the share of the segment's outline (cell edges to non-segment cells) that
-//                    is a physical boundary: missing depth, a depth jump, a support plane, or a
-//                    concave crease; outline against the image border or a colour-only split
-//                    counts 0. An object standing on a table scores about 1, a patch of a larger
-//                    surface cut out by colour about 0.
+//                    is a physical boundary: missing depth, a depth jump down to something
+//                    further away, a support plane, or a concave crease; outline against the
+//                    image border or a colour-only split counts 0, and a jump up to something
+//                    nearer, behind which the segment may go on, is left out
+//                    (internal::OutlineSeparation). An object standing on a table scores about
+//                    1, a patch of a larger surface cut out by colour or seen between the
+//                    things in front of it about 0.
 //   size             1 when the segment's longest extent lies in [min_object_extent,
 //                    max_object_extent], falling off linearly (as the ratio) outside.
 // Both are measured on the cells. It does not tell a free-standing object from a piece of a
@@ -158,6 +163,13 @@ struct PlaneSearchOptions {
   // cells whose viewing ray lies within this angle of the horizontal, since their normals and
   // depth continuity fail. Default 15°, [0, 45]; 0 disables.
   double grazing_angle_deg = 15.0;
+  // Large flat faces of objects are no supports. A horizontal plane less than this above a
+  // larger horizontal support, over its hull, is the top of something standing on it (a
+  // keyboard, a cutting board); a vertical plane that lies wholly between a larger horizontal
+  // support and max_height above it, its centre well inside the support's hull, is the front
+  // of one (a monitor's screen). Their cells become foreground. Default 0.1 m, [0, 1]; 0 keeps
+  // every plane. Shelves lie further apart; a wall meets its floor or counter at the hull's edge.
+  double min_support_spacing = 0.1;
 
   absl::Status Validate() const;
 };
@@ -188,6 +200,9 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // Points higher than this above every support plane are no candidates, metres. Default
     // 0.5 (the paper's 50 cm), > 0.
     double max_height = 0.5;
+    // In front of a vertical support (a wall, a pin board) points count up to this distance,
+    // metres; what hangs on a wall is thin. Default 0.5, > 0.
+    double max_height_vertical = 0.15;
     // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth
     // jump at the near rim cuts apart (internal::JoinContainerInsides). Default true.
     bool join_container_insides = true;

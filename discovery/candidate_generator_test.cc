@@ -26,7 +26,9 @@ constexpr double kPi = 3.14159265358979323846;
 // red (0.12 x 0.10 x 0.20 tall) and blue (0.10 cube) -- only colour tells them apart -- and a
 // green ball (0.06 radius). Lambertian shading, +-0.5 mm depth noise. The camera stands at
 // (0, -0.5, 1.45) and looks down about 40° at (0, 0.35, 0.75).
-enum ObjectId : uint16_t { kNothing = 0, kTable = 1, kWall = 2, kRedBox = 3, kBlueBox = 4, kBall = 5 };
+enum ObjectId : uint16_t {
+  kNothing = 0, kTable = 1, kWall = 2, kRedBox = 3, kBlueBox = 4, kBall = 5, kKeyboard = 6, kMonitor = 7
+};
 
 constexpr double kTableHeight = 0.75;
 constexpr double kWallY = 1.3;
@@ -68,10 +70,11 @@ double Noise(uint32_t i) {
 
 // The table (kTableHeight, |x| <= 0.8, -0.3 <= y <= kWallY), the wall behind it, two boxes and
 // a ball on it, seen from `eye` looking at `target`. With a `cove_radius`, a quarter cylinder of
-// that radius joins the table to the wall (part of the table in `truth`).
+// that radius joins the table to the wall (part of the table in `truth`). `more_boxes` are
+// added as they are.
 RenderedScene RenderTabletop(bool with_objects = true, const Eigen::Vector3d& eye_at = {0.0, -0.5, 1.45},
                              const Eigen::Vector3d& target = {0.0, 0.35, kTableHeight},
-                             double cove_radius = 0.0) {
+                             double cove_radius = 0.0, const std::vector<Box>& more_boxes = {}) {
   RenderedScene scene;
   scene.intrinsics = CameraIntrinsics::KinectAt(640, 480);
   scene.pose = LookAt(eye_at, target);
@@ -85,7 +88,7 @@ RenderedScene RenderTabletop(bool with_objects = true, const Eigen::Vector3d& ey
   scene.frame.color = cv::Mat(h, w, CV_8UC3, cv::Scalar(0, 0, 0));
   scene.truth.assign(static_cast<size_t>(w) * h, kNothing);
 
-  std::vector<Box> boxes;
+  std::vector<Box> boxes = more_boxes;
   if (with_objects) {
     boxes.push_back({{-0.12, 0.25, kTableHeight}, {0.0, 0.35, kTableHeight + 0.20}, kRedBox, {200, 30, 30}});
     boxes.push_back({{0.0, 0.25, kTableHeight}, {0.10, 0.35, kTableHeight + 0.10}, kBlueBox, {30, 60, 200}});
@@ -326,6 +329,87 @@ TEST(PlaneCandidateGenerator, FindsATableThatBendsIntoTheWallBehindIt) {
   EXPECT_TRUE(found.contains(kRedBox));
   EXPECT_TRUE(found.contains(kBlueBox));
   EXPECT_TRUE(found.contains(kBall));
+}
+
+// A keyboard's top (0.12 m²) and a monitor's screen (0.14 m², raised on a neck) are larger
+// than min_plane_area, so the plane search finds them; they are faces of objects standing on
+// the table, not supports, and come out as candidates.
+TEST(PlaneCandidateGenerator, AKeyboardAndAMonitorOnTheTableAreObjectsNotSupports) {
+  const double z = kTableHeight;
+  const std::vector<Box> desk_things = {
+      {{-0.23, 0.0, z}, {0.23, 0.26, z + 0.025}, kKeyboard, {230, 230, 225}},
+      {{-0.28, 0.45, z + 0.08}, {0.28, 0.48, z + 0.33}, kMonitor, {40, 40, 50}},
+      {{-0.03, 0.48, z}, {0.03, 0.51, z + 0.08}, kMonitor, {40, 40, 50}}};
+  const RenderedScene scene = RenderTabletop(false, {0.0, -0.5, 1.45}, {0.0, 0.35, z}, 0.0, desk_things);
+  const Eigen::Vector3f up_camera = (scene.pose.linear().transpose() * Eigen::Vector3d::UnitZ()).cast<float>();
+  // The largest share of an object's pixels that one candidate holds.
+  auto best_cover = [&](const std::vector<Candidate>& candidates, uint16_t id) {
+    double best = 0.0;
+    for (const Candidate& c : candidates) {
+      int on = 0;
+      for (uint32_t px : c.pixels) on += scene.truth[px] == id;
+      best = std::max(best, static_cast<double>(on) / PixelsOf(scene.truth, id));
+    }
+    return best;
+  };
+  nlohmann::json every_plane;
+  every_plane["planes"]["min_support_spacing"] = 0.0;
+  auto keeps_all = MakeGenerator("planes", every_plane);
+  auto generator = MakeGenerator("planes");
+  ASSERT_NE(keeps_all, nullptr);
+  ASSERT_NE(generator, nullptr);
+
+  auto before = keeps_all->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  ASSERT_TRUE(before.ok()) << before.status();
+  EXPECT_LT(best_cover(*before, kKeyboard), 0.5);
+  EXPECT_LT(best_cover(*before, kMonitor), 0.5);
+
+  auto after = generator->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  ASSERT_TRUE(after.ok()) << after.status();
+  ASSERT_FALSE(after->empty());
+  std::vector<const SupportPlane*> tables;
+  for (const SupportPlane& p : after->front().support_planes) {
+    if (!p.vertical && AngleDeg(p.normal, up_camera) < 2.0) tables.push_back(&p);
+  }
+  ASSERT_EQ(tables.size(), 1u);
+  EXPECT_NEAR(tables[0]->d, 1.45 - kTableHeight, 0.005);
+  const std::set<uint16_t> found = ObjectsOfPureCandidates(*after, scene.truth);
+  EXPECT_TRUE(found.contains(kKeyboard));
+  EXPECT_TRUE(found.contains(kMonitor));
+  EXPECT_GT(best_cover(*after, kKeyboard), 0.8);
+  EXPECT_GT(best_cover(*after, kMonitor), 0.7);
+}
+
+// In front of a wall only what lies close to it is foreground (max_height_vertical): a
+// picture hanging on it is a candidate, a lamp shade hanging 30 cm out from it is not.
+TEST(PlaneCandidateGenerator, OnlyWhatHangsCloseToAWallIsForeground) {
+  const std::vector<Box> on_the_wall = {
+      {{-0.35, kWallY - 0.02, 1.35}, {-0.05, kWallY, 1.6}, kRedBox, {200, 30, 30}},
+      {{0.1, kWallY - 0.4, 1.4}, {0.3, kWallY - 0.25, 1.55}, kBlueBox, {30, 60, 200}}};
+  const RenderedScene scene =
+      RenderTabletop(false, {0.0, -0.5, 1.45}, {0.0, 0.8, 1.1}, 0.0, on_the_wall);
+  ASSERT_GT(PixelsOf(scene.truth, kRedBox), 2000);
+  ASSERT_GT(PixelsOf(scene.truth, kBlueBox), 2000);
+  auto objects_found = [&](const nlohmann::json& options) {
+    auto generator = MakeGenerator("planes", options);
+    EXPECT_NE(generator, nullptr);
+    if (generator == nullptr) return std::set<uint16_t>{};
+    auto candidates = generator->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+    EXPECT_TRUE(candidates.ok()) << candidates.status();
+    if (!candidates.ok()) return std::set<uint16_t>{};
+    bool wall = false;
+    for (const Candidate& c : *candidates) {
+      for (const SupportPlane& p : c.support_planes) wall |= p.vertical;
+    }
+    EXPECT_TRUE(wall) << "the wall is no support";
+    return ObjectsOfPureCandidates(*candidates, scene.truth);
+  };
+  const std::set<uint16_t> found = objects_found(nullptr);
+  EXPECT_TRUE(found.contains(kRedBox));
+  EXPECT_FALSE(found.contains(kBlueBox));
+  nlohmann::json far;
+  far["max_height_vertical"] = 0.5;
+  EXPECT_TRUE(objects_found(far).contains(kBlueBox));
 }
 
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {
@@ -698,6 +782,8 @@ TEST(CandidateGeneratorRegistry, RegisteringANameTwiceFails) {
 TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   PlaneCandidateGenerator::Options options;
   options.max_height = 0.3;
+  options.max_height_vertical = 0.12;
+  options.planes.min_support_spacing = 0.07;
   options.segmentation.step = 2;
   options.segmentation.color_split_distance = 11.0;
   options.segmentation.min_core_fraction = 0.2;
@@ -714,6 +800,8 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   EXPECT_EQ((*back.planes.world_up)[2], 1.0);
   EXPECT_FALSE(back.planes.find_vertical);
   EXPECT_EQ(back.planes.grazing_angle_deg, 7.5);
+  EXPECT_EQ(back.planes.min_support_spacing, 0.07);
+  EXPECT_EQ(back.max_height_vertical, 0.12);
   EXPECT_FALSE(back.join_container_insides);
   EXPECT_TRUE(back.Validate().ok());
 
@@ -748,6 +836,13 @@ TEST(CandidateGeneratorOptions, ValidateNamesTheField) {
   p = {};
   p.grazing_angle_deg = 50.0;
   EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.grazing_angle_deg"));
+  p = {};
+  p.min_support_spacing = -0.1;
+  EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.min_support_spacing"));
+  PlaneCandidateGenerator::Options g;
+  g.max_height_vertical = 0.0;
+  EXPECT_THAT(std::string(g.Validate().message()), HasSubstr("max_height_vertical"));
+  EXPECT_TRUE(PlaneCandidateGenerator::Options{}.Validate().ok());
   EXPECT_TRUE(SegmentationOptions{}.Validate().ok());
   EXPECT_TRUE(PlaneSearchOptions{}.Validate().ok());
   EXPECT_TRUE(DepthSegmentGenerator::Options{}.Validate().ok());

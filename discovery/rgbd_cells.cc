@@ -1,6 +1,7 @@
 #include "discovery/rgbd_cells.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -406,6 +407,7 @@ DetectedPlane PlaneWithHull(const CellGrid& grid, const std::vector<int>& inlier
   plane.plane.normal = normal;
   plane.plane.d = d;
   plane.origin = origin;
+  plane.cells = inliers;
   Eigen::Vector3f least = Eigen::Vector3f::UnitX();
   if (std::abs(normal.y()) < std::abs(normal(0)) && std::abs(normal.y()) <= std::abs(normal.z())) {
     least = Eigen::Vector3f::UnitY();
@@ -737,6 +739,42 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   return supports;
 }
 
+void DropFacesOfObjects(const CellGrid& grid, std::vector<DetectedPlane>& planes, float min_spacing,
+                        float max_height, float slack) {
+  if (min_spacing <= 0.0f) return;
+  // A monitor stands well inside its desk's hull; a wall meets a counter at the hull's edge.
+  constexpr float kFaceInset = 0.05f;
+  constexpr size_t kStrayShare = 20;  // at most 1 in 20 cells of a face lie outside the band
+  auto face_of_object_on = [&](const DetectedPlane& face, const DetectedPlane& support) {
+    if (support.plane.vertical || support.area <= face.area) return false;
+    if (!face.plane.vertical) {
+      const float h = support.plane.HeightOf(face.origin);
+      return h > slack && h < min_spacing && support.InsideHull(face.origin, 0.0f);
+    }
+    if (!support.InsideHull(face.origin, -kFaceInset)) return false;
+    // The sweep that gathered the face's cells may add a few strays elsewhere on its plane.
+    size_t outside = 0;
+    for (int c : face.cells) {
+      const float h = support.plane.HeightOf(grid.points[c]);
+      outside += h < -slack || h > max_height;
+    }
+    return outside * kStrayShare <= face.cells.size();
+  };
+  std::vector<uint8_t> drop(planes.size(), 0);
+  for (size_t f = 0; f < planes.size(); ++f) {
+    for (size_t s = 0; s < planes.size() && !drop[f]; ++s) {
+      drop[f] = s != f && !drop[s] && face_of_object_on(planes[f], planes[s]);
+    }
+  }
+  size_t kept = 0;
+  for (size_t k = 0; k < planes.size(); ++k) {
+    if (drop[k]) continue;
+    if (kept != k) planes[kept] = std::move(planes[k]);  // a vector moved onto itself empties
+    ++kept;
+  }
+  planes.resize(kept);
+}
+
 int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::vector<int32_t>& labels,
                          int segments) {
   if (segments < 2 || up.squaredNorm() < 0.5f) return segments;
@@ -1025,6 +1063,50 @@ int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
   return count;
 }
 
+std::vector<float> OutlineSeparation(const CellGrid& grid, const std::vector<int32_t>& labels,
+                                     int num_segments, const std::vector<CellKind>& cell_kind,
+                                     float cos_concave) {
+  std::vector<uint32_t> outline(num_segments, 0);
+  std::vector<uint32_t> physical(num_segments, 0);
+  const int cols = grid.cols;
+  const int rows = grid.rows;
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < cols; ++c) {
+      const int i = r * cols + c;
+      const int32_t label = labels[i];
+      if (label == kNoLabel) continue;
+      const int neighbours[4] = {c > 0 ? i - 1 : -1, c + 1 < cols ? i + 1 : -1,
+                                 r > 0 ? i - cols : -1, r + 1 < rows ? i + cols : -1};
+      for (int j : neighbours) {
+        if (j < 0) {  // image border: the segment may go on beyond it
+          ++outline[label];
+          continue;
+        }
+        if (labels[j] == label) continue;
+        if (cell_kind[j] == CellKind::kInvalid || cell_kind[j] == CellKind::kPlane) {
+          ++outline[label];
+          ++physical[label];
+          continue;
+        }
+        if (!grid.Continuous(i, j)) {
+          // Behind what is in front of it, the segment may go on: that edge tells nothing.
+          if (grid.points[j].z() < grid.points[i].z()) continue;
+          ++outline[label];
+          ++physical[label];
+          continue;
+        }
+        ++outline[label];
+        physical[label] += IsConcaveEdge(grid, i, j, cos_concave);
+      }
+    }
+  }
+  std::vector<float> separation(num_segments, 0.0f);
+  for (int label = 0; label < num_segments; ++label) {
+    if (outline[label] > 0) separation[label] = static_cast<float>(physical[label]) / outline[label];
+  }
+  return separation;
+}
+
 std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrinsics& intrinsics,
                                           const FrameContext& context, const CellGrid& grid,
                                           const std::vector<int32_t>& labels, int num_segments,
@@ -1165,28 +1247,8 @@ std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrin
     }
   }
 
-  // Outline of each segment on the cells: physical boundaries against all boundaries.
-  const float cos_concave = std::cos(options.concave_angle_rad);
-  std::vector<uint32_t> outline(num_segments, 0);
-  std::vector<uint32_t> physical(num_segments, 0);
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) {
-      const int i = r * cols + c;
-      const int32_t label = labels[i];
-      if (label == kNoLabel) continue;
-      const int neighbours[4] = {c > 0 ? i - 1 : -1, c + 1 < cols ? i + 1 : -1,
-                                 r > 0 ? i - cols : -1, r + 1 < rows ? i + cols : -1};
-      for (int j : neighbours) {
-        if (j >= 0 && labels[j] == label) continue;
-        ++outline[label];
-        if (j < 0) continue;  // image border: the object may go on beyond it
-        if (cell_kind[j] == CellKind::kInvalid || cell_kind[j] == CellKind::kPlane ||
-            !grid.Continuous(i, j) || IsConcaveEdge(grid, i, j, cos_concave)) {
-          ++physical[label];
-        }
-      }
-    }
-  }
+  const std::vector<float> separation =
+      OutlineSeparation(grid, labels, num_segments, cell_kind, std::cos(options.concave_angle_rad));
 
   // Cells of each segment, and its core: cells whose four neighbours are in it too.
   std::vector<std::vector<int>> cells_of(num_segments);
@@ -1235,15 +1297,13 @@ std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrin
     // Slivers along creases and occlusion edges are a cell or two wide: no core.
     if (core[label] < options.min_core_fraction * static_cast<float>(cells.size())) continue;
 
-    const float separation =
-        outline[label] == 0 ? 0.0f : static_cast<float>(physical[label]) / outline[label];
     float size_score = 1.0f;
     if (extent < options.min_object_extent) {
       size_score = extent / options.min_object_extent;
     } else if (extent > options.max_object_extent) {
       size_score = options.max_object_extent / extent;
     }
-    seg.objectness = std::clamp(separation * size_score, 0.0f, 1.0f);
+    seg.objectness = std::clamp(separation[label] * size_score, 0.0f, 1.0f);
     seg.frame_id = context.frame_id;
     seg.sequence_id = context.sequence_id;
     seg.timestamp = frame.timestamp;

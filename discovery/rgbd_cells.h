@@ -84,6 +84,7 @@ struct DetectedPlane {
   std::vector<Eigen::Vector2f> hull;
   std::vector<Eigen::Vector2f> hull_inward_normals;
   float area = 0.0f;  // m², of the hull
+  std::vector<int> cells;  // the inlier cells, in raster order
   // True when `p` projects into the hull grown by `margin` metres.
   bool InsideHull(const Eigen::Vector3f& p, float margin) const;
 };
@@ -95,6 +96,13 @@ struct DetectedPlane {
 std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
                                                const PlaneSearchOptions& options,
                                                const Eigen::Vector3f& up);
+
+// Removes the planes that are large flat faces of objects standing on a larger horizontal
+// support (PlaneSearchOptions::min_support_spacing): horizontal ones less than `min_spacing`
+// above it over its hull, vertical ones with 95% of their cells between `slack` below it and
+// `max_height` above it and their centre 5 cm inside its hull. 0 min_spacing keeps every plane.
+void DropFacesOfObjects(const CellGrid& grid, std::vector<DetectedPlane>& planes, float min_spacing,
+                        float max_height, float slack);
 
 // Distance below which a point at depth z lies on a plane: abs + per_m2 * z².
 inline float PlaneTolerance(float abs, float per_m2, float z) { return abs + per_m2 * z * z; }
@@ -124,6 +132,14 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
 int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
                  const std::vector<CellKind>& cell_kind, const SegmentationOptions& options,
                  std::vector<int32_t>& labels);
+
+// Per segment, the share of its outline on the cells (edges to cells of other labels, and the
+// image border) that is a physical boundary: missing depth, a plane, a depth jump down to
+// something further away, or a concave crease. A jump up to something nearer, which hides what
+// lies behind it, is left out of the outline. 0 for a segment without outline.
+std::vector<float> OutlineSeparation(const CellGrid& grid, const std::vector<int32_t>& labels,
+                                     int num_segments, const std::vector<CellKind>& cell_kind,
+                                     float cos_concave);
 
 // Turns cell labels into full-resolution candidates: each pixel with depth takes the label of
 // the cell among its 3x3 neighbourhood whose depth it matches best (if that match is within the

@@ -16,14 +16,14 @@ struct PotScene {
   std::vector<int32_t> labels;
 };
 
-PotScene Scene(float far_low, float far_high) {
-  PotScene s;
-  CellGrid& g = s.grid;
+// A grid of cols x rows cells of 4 x 4 pixels, without depth, normals or colour.
+CellGrid EmptyGrid(int cols, int rows) {
+  CellGrid g;
   g.step = 4;
-  g.cols = 10;
-  g.rows = 6;
-  g.width = 40;
-  g.height = 24;
+  g.cols = cols;
+  g.rows = rows;
+  g.width = 4 * cols;
+  g.height = 4 * rows;
   g.fx = g.fy = 525.0f;
   g.depth_noise = 0.005f;
   g.depth_step_ratio = 0.005f;
@@ -32,6 +32,14 @@ PotScene Scene(float far_low, float far_high) {
   g.normals.assign(n, Eigen::Vector3f::Zero());
   g.lab.assign(n, Eigen::Vector3f::Zero());
   g.pixel_count.assign(n, 16);
+  return g;
+}
+
+PotScene Scene(float far_low, float far_high) {
+  PotScene s;
+  s.grid = EmptyGrid(10, 6);
+  CellGrid& g = s.grid;
+  const int n = g.size();
   s.labels.assign(n, kNoLabel);
   for (int r = 0; r < g.rows; ++r) {
     for (int c = 2; c <= 7; ++c) {
@@ -84,6 +92,65 @@ TEST(JoinContainerInsides, NeedsTheDepthJumpAndAnUp) {
   EXPECT_EQ(JoinContainerInsides(s.grid, kUp, s.labels, 2), 2);
   PotScene t = Scene(-0.28f, -0.20f);
   EXPECT_EQ(JoinContainerInsides(t.grid, Eigen::Vector3f::Zero(), t.labels, 2), 2);
+}
+
+// An 8 x 4 cell grid: a wall 2 m away (label 0, rows 0-2) above a support plane (row 3), and
+// a box 1 m away in front of the wall (label 1, rows 1-2, columns 3-4) standing on the plane.
+struct BoxBeforeWall {
+  CellGrid grid;
+  std::vector<int32_t> labels;
+  std::vector<CellKind> kind;
+};
+
+BoxBeforeWall BoxScene() {
+  BoxBeforeWall s;
+  s.grid = EmptyGrid(8, 4);
+  CellGrid& g = s.grid;
+  const int n = g.size();
+  s.labels.assign(n, kNoLabel);
+  s.kind.assign(n, CellKind::kFree);
+  for (int r = 0; r < g.rows; ++r) {
+    for (int c = 0; c < g.cols; ++c) {
+      const int i = r * g.cols + c;
+      const bool box = r >= 1 && r <= 2 && c >= 3 && c <= 4;
+      const float z = box ? 1.0f : 2.0f;
+      g.points[i] = {0.01f * static_cast<float>(c) * z, 0.01f * static_cast<float>(r) * z, z};
+      if (r == 3) {
+        s.kind[i] = CellKind::kPlane;
+      } else {
+        s.labels[i] = box ? 1 : 0;
+      }
+    }
+  }
+  return s;
+}
+
+TEST(OutlineSeparation, AnOccludingEdgeSeparatesTheNearSideOnly) {
+  const BoxBeforeWall s = BoxScene();
+  const std::vector<float> separation = OutlineSeparation(s.grid, s.labels, 2, s.kind, 0.97f);
+  ASSERT_EQ(separation.size(), 2u);
+  // The box: 6 edges down to the wall, 2 onto the plane, all physical.
+  EXPECT_FLOAT_EQ(separation[1], 1.0f);
+  // The wall: 6 edges onto the plane against 14 on the image border; the 6 edges up to the
+  // box, which hides the wall behind it, count for neither (they would make it 12 of 26).
+  EXPECT_FLOAT_EQ(separation[0], 6.0f / 20.0f);
+}
+
+TEST(OutlineSeparation, MissingDepthIsPhysicalAndNoOutlineScoresZero) {
+  BoxBeforeWall s = BoxScene();
+  // The box's cells lose their depth: the wall's 6 edges to them are missing depth, physical,
+  // as are its 6 onto the plane, against 14 on the border.
+  for (int i = 0; i < s.grid.size(); ++i) {
+    if (s.labels[i] == 1) {
+      s.grid.points[i] = Eigen::Vector3f::Zero();
+      s.kind[i] = CellKind::kInvalid;
+      s.labels[i] = kNoLabel;
+    }
+  }
+  std::vector<float> separation = OutlineSeparation(s.grid, s.labels, 3, s.kind, 0.97f);
+  EXPECT_FLOAT_EQ(separation[0], 12.0f / 26.0f);
+  EXPECT_FLOAT_EQ(separation[1], 0.0f);  // no cells left
+  EXPECT_FLOAT_EQ(separation[2], 0.0f);
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 #pragma once
 // Θobjectness (our extension): "objects are bounded by physical edges". The candidate
 // generator scores every candidate (Candidate::objectness: the share of its outline that is a
-// depth jump, missing depth, a support plane or a concave crease, times a size plausibility;
+// depth jump down to something further away, missing depth, a support plane or a concave
+// crease, times a size plausibility;
 // candidate_generator.h); a partial model carries the mean over its candidates. Patches cut
 // out of larger surfaces (cabinet fronts, shelf boards, a worktop's edge) score about 0.5,
 // objects standing on a support about 1. Hard.
