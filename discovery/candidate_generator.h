@@ -201,8 +201,10 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // 0.5 (the paper's 50 cm), > 0.
     double max_height = 0.5;
     // In front of a vertical support (a wall, a pin board) points count up to this distance,
-    // metres; what hangs on a wall is thin. Default 0.5, > 0.
-    double max_height_vertical = 0.15;
+    // metres: what hangs on a wall is thin, and what stands near one has a floor, a table or a
+    // shelf below it. Default 0.08 (the simulated offices: 0.08 and 0.15 against the 0.5 of
+    // max_height, BENCHMARKS.md "Session 12"), > 0.
+    double max_height_vertical = 0.08;
     // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth
     // jump at the near rim cuts apart (internal::JoinContainerInsides). Default true.
     bool join_container_insides = true;
