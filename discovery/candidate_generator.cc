@@ -282,7 +282,7 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
                                  static_cast<float>(search.inlier_distance));
 
     // Each cell: on a plane, between a plane and max_height above it (inside a horizontal
-    // plane's hull), or neither.
+    // plane's hull; max_height_vertical in front of a vertical one), or neither.
     const int n = grid.size();
     const float tol_abs = static_cast<float>(search.inlier_distance);
     const float tol_m2 = static_cast<float>(search.inlier_distance_per_m2);

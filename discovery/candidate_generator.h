@@ -23,8 +23,9 @@
 //      continuity fail, is found by the height of its cells along up (grazing_angle_deg).
 //      Large flat faces of objects standing on a support (a keyboard's top, a monitor's
 //      screen) are no supports (min_support_spacing).
-//   3. Cells between a plane and max_height above it (inside a horizontal plane's convex hull)
-//      are the foreground; cells on a plane are not.
+//   3. Cells between a plane and max_height above it (inside a horizontal plane's convex hull;
+//      max_height_vertical in front of a vertical one) are the foreground; cells on a plane
+//      are not.
 //   4. Segments: depth-continuous neighbours, cut at concave creases, then a colour
 //      over-segmentation whose regions merge back unless they look like separate objects
 //      (SegmentationOptions). "planes" then joins the inside of an open container to its

@@ -1,7 +1,6 @@
 #include "discovery/rgbd_cells.h"
 
 #include <algorithm>
-#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <limits>
