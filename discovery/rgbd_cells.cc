@@ -765,13 +765,11 @@ void DropFacesOfObjects(const CellGrid& grid, std::vector<DetectedPlane>& planes
       drop[f] = s != f && !drop[s] && face_of_object_on(planes[f], planes[s]);
     }
   }
-  size_t kept = 0;
+  std::vector<DetectedPlane> kept;
   for (size_t k = 0; k < planes.size(); ++k) {
-    if (drop[k]) continue;
-    if (kept != k) planes[kept] = std::move(planes[k]);  // a vector moved onto itself empties
-    ++kept;
+    if (!drop[k]) kept.push_back(std::move(planes[k]));
   }
-  planes.resize(kept);
+  planes = std::move(kept);
 }
 
 int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::vector<int32_t>& labels,
