@@ -2,8 +2,10 @@
 // dataset, labels every partial model with the ground-truth object most of its pure candidates
 // lie on, and prints (1) one row per partial model and (2) for every pair of partial models of
 // one object that ended in different objects, each conjunct of Θglobal's edge probability and
-// the gap between their boxes — which constraint kept the revisits apart. Rows start with PM
-// and PAIR; a summary of the first failing conjunct per pair goes last.
+// the gap between their boxes — which constraint kept the revisits apart, and (3) every kept
+// partial model that Θglobal's edge part would join to one dropped by its node part (a part of
+// something too large, or an object beside dropped junk). Rows start with PM, PAIR and
+// NEAR_DROPPED; a summary of the first failing conjunct per pair comes between (2) and (3).
 //
 //   build/dev/bench/global_diag 'sim:kitchen?minutes=2&seed=1' [CONFIG_JSON] > /tmp/global.tsv
 
@@ -81,7 +83,7 @@ int main(int argc, char** argv) {
     for (uint64_t id : o.partial_model_ids) object_of_pm[id] = o.id;
   }
   std::vector<uint32_t> gt(pms.size(), 0);
-  std::printf("PM\tindex\tid\tsequence\tcandidates\tpure\tgt\tobject\tcx\tcy\tcz\tex0\tex1\tex2\n");
+  std::printf("PM\tindex\tid\tsequence\tcandidates\tpure\tgt\tobject\tcx\tcy\tcz\tex0\tex1\tex2\tobjectness\n");
   for (size_t i = 0; i < pms.size(); ++i) {
     std::map<uint32_t, size_t> on;
     size_t pure = 0;
@@ -99,13 +101,13 @@ int main(int argc, char** argv) {
       }
     }
     const auto& f = pms[i].descriptor.features;
-    std::printf("PM\t%zu\t%llx\t%llu\t%zu\t%zu\t%u\t%lld\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\n", i,
+    std::printf("PM\t%zu\t%llx\t%llu\t%zu\t%zu\t%u\t%lld\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\n", i,
                 static_cast<unsigned long long>(pms[i].id),
                 static_cast<unsigned long long>(pms[i].sequence_id), pms[i].candidate_ids.size(),
                 pure, gt[i],
                 object_of_pm.contains(pms[i].id) ? static_cast<long long>(object_of_pm[pms[i].id]) : -1LL,
                 f.centroid_world.x(), f.centroid_world.y(), f.centroid_world.z(), f.extent[0],
-                f.extent[1], f.extent[2]);
+                f.extent[1], f.extent[2], pms[i].descriptor.objectness);
   }
 
   auto theta = discovery::BoundExpression::Parse(options->global.expression,
@@ -133,7 +135,10 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < pms.size(); ++i) {
     for (size_t j = i + 1; j < pms.size(); ++j) {
       if (gt[i] == 0 || gt[i] != gt[j]) continue;
-      if (object_of_pm.contains(pms[i].id) && object_of_pm[pms[i].id] == object_of_pm[pms[j].id]) continue;
+      if (object_of_pm.contains(pms[i].id) && object_of_pm.contains(pms[j].id) &&
+          object_of_pm.at(pms[i].id) == object_of_pm.at(pms[j].id)) {
+        continue;
+      }
       Eigen::Vector3f lo_a, hi_a, lo_b, hi_b;
       box(i, &lo_a, &hi_a);
       box(j, &lo_b, &hi_b);
@@ -150,5 +155,20 @@ int main(int argc, char** argv) {
     }
   }
   for (const auto& [name, n] : first_failure) std::printf("FIRST_FAIL\t%s\t%d\n", name.c_str(), n);
+
+  // (3) Kept partial models that Θglobal's edge part would join to a dropped one (it failed the
+  // node part): parts of something dropped, or objects overlapping dropped junk.
+  std::printf("NEAR_DROPPED\tdropped\tkept\tgt_dropped\tgt_kept\tobject_kept\tcandidates_kept\tedge\n");
+  for (size_t d = 0; d < pms.size(); ++d) {
+    if (object_of_pm.contains(pms[d].id) || theta->NodeProbability(nodes[d], 0.5, nullptr) > 0.5) continue;
+    for (size_t k = 0; k < pms.size(); ++k) {
+      if (k == d || !object_of_pm.contains(pms[k].id)) continue;
+      double edge = 1.0;
+      for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[d], nodes[k], 0.5, nullptr));
+      if (edge <= 0.5) continue;
+      std::printf("NEAR_DROPPED\t%zu\t%zu\t%u\t%u\t%llu\t%zu\t%.3f\n", d, k, gt[d], gt[k],
+                  static_cast<unsigned long long>(object_of_pm.at(pms[k].id)), pms[k].candidate_ids.size(), edge);
+    }
+  }
   return 0;
 }
