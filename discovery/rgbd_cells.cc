@@ -168,11 +168,24 @@ Eigen::Vector3f SrgbToLab(float r, float g, float b) {
 
 enum class Crease { kSmooth, kConvex, kConcave };
 
+// Above this turn between the normals ClassifyEdge compares, a concave edge is a crease even
+// where the surface seems to bend on both sides: the exception is for gentle curves (a bowl of
+// 8 cm radius 1.5 m away turns by about 25° there), not for a crease whose normals noise has
+// blurred. With 40° and half the share below, large pieces of a bookcase (50 x 40 x 30 cm)
+// joined a mug's model in the simulated office (BENCHMARKS.md, session 13).
+const float kMaxCurveTurn = static_cast<float>(30.0 * kDegToRad);
+// Each side must turn by at least this share of what an even curve gives there.
+constexpr float kMinCurveSideShare = 0.75f;
+
 // The crease across the edge between cell i and its 4-neighbour j, judged on the normals one
 // cell further out on each side (i - (j - i) and j + (j - i)) where they continue the surface:
 // a crease blurs the normals of the cells on it, not of those beside it. Normals facing the
 // camera: across a convex edge (na - nb)·(pa - pb) > 0, across a concave one it is negative
-// (Stein et al., LCCP). Normals closer than acos(cos_crease) make no crease.
+// (Stein et al., LCCP). Normals closer than acos(cos_crease) make no crease. Nor does a
+// surface that keeps bending the same concave way beyond a and b (a bowl's inside, curved
+// tighter than the cells a and b span): a crease has flat sides, so the normals one step
+// further out on each side turn by little, while on an even curve each side turns by about
+// r / (2r + 1) of the turn between a and b.
 Crease ClassifyEdge(const CellGrid& grid, int i, int j, float cos_crease) {
   const int delta = j - i;
   const bool horizontal = delta == 1 || delta == -1;
@@ -188,9 +201,26 @@ Crease ClassifyEdge(const CellGrid& grid, int i, int j, float cos_crease) {
   if (!grid.HasNormal(a) || !grid.HasNormal(b)) return Crease::kSmooth;
   const Eigen::Vector3f& na = grid.normals[a];
   const Eigen::Vector3f& nb = grid.normals[b];
-  if (na.dot(nb) >= cos_crease) return Crease::kSmooth;
-  return (na - nb).dot(grid.points[a] - grid.points[b]) < 0.0f ? Crease::kConcave
-                                                                : Crease::kConvex;
+  const float cos_across = na.dot(nb);
+  if (cos_across >= cos_crease) return Crease::kSmooth;
+  if ((na - nb).dot(grid.points[a] - grid.points[b]) >= 0.0f) return Crease::kConvex;
+  // Concave at the edge. Both sides turning on over their next r cells, concave too and by at
+  // least kMinCurveSideShare of what an even curve gives (r / (2r + 1) of the turn across), is
+  // a curve, not a crease. A side that ends there (the image border, a depth jump) cannot
+  // tell: a crease.
+  const float turn_across = std::acos(std::clamp(cos_across, -1.0f, 1.0f));
+  if (turn_across > kMaxCurveTurn) return Crease::kConcave;
+  const float min_side_turn =
+      kMinCurveSideShare * turn_across * static_cast<float>(r) / static_cast<float>(2 * r + 1);
+  auto bends_on = [&](int near, int d) {
+    const int far = step_out(near, d);
+    if (far == near || !grid.HasNormal(far)) return false;
+    const Eigen::Vector3f& n_near = grid.normals[near];
+    const Eigen::Vector3f& n_far = grid.normals[far];
+    const bool concave = (n_far - n_near).dot(grid.points[far] - grid.points[near]) < 0.0f;
+    return concave && std::acos(std::clamp(n_far.dot(n_near), -1.0f, 1.0f)) >= min_side_turn;
+  };
+  return bends_on(a, -delta) && bends_on(b, delta) ? Crease::kSmooth : Crease::kConcave;
 }
 
 bool IsConcaveEdge(const CellGrid& grid, int i, int j, float cos_concave) {

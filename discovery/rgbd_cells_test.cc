@@ -1,8 +1,11 @@
 #include "discovery/rgbd_cells.h"
 
+#include <cmath>
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "discovery/candidate_generator.h"
 
 namespace lrod::discovery::internal {
 namespace {
@@ -151,6 +154,89 @@ TEST(OutlineSeparation, MissingDepthIsPhysicalAndNoOutlineScoresZero) {
   EXPECT_FLOAT_EQ(separation[0], 12.0f / 26.0f);
   EXPECT_FLOAT_EQ(separation[1], 0.0f);  // no cells left
   EXPECT_FLOAT_EQ(separation[2], 0.0f);
+}
+
+// A 12 x 4 cell grid of one surface 1 m away, seen from the front, its columns bending about
+// a vertical axis: column c has the facing normal (-sin φ, 0, -cos φ) at φ = angle_of(c), and
+// its points lie on `point_of(φ)`.
+template <typename AngleOf, typename PointOf>
+CellGrid BentSurface(AngleOf angle_of, PointOf point_of) {
+  CellGrid g = EmptyGrid(12, 4);
+  for (int r = 0; r < g.rows; ++r) {
+    for (int c = 0; c < g.cols; ++c) {
+      const int i = r * g.cols + c;
+      const float phi = angle_of(c);
+      g.points[i] = point_of(phi, c);
+      g.points[i].y() = 0.012f * static_cast<float>(r);
+      g.normals[i] = Eigen::Vector3f(-std::sin(phi), 0.0f, -std::cos(phi));
+    }
+  }
+  return g;
+}
+
+// Labels of SegmentCells on every cell of `grid`, geometry only (depth jumps and concave
+// creases); returns the segment count.
+int GeometricSegments(const CellGrid& grid, std::vector<int32_t>* labels) {
+  SegmentationOptions options;
+  options.color_scale = 0.0;
+  const std::vector<uint8_t> mask(grid.size(), 1);
+  const std::vector<CellKind> kind(grid.size(), CellKind::kFree);
+  return SegmentCells(grid, mask, kind, options, *labels);
+}
+
+// The label of every cell of column c, or kNoLabel when its cells disagree.
+int32_t ColumnLabel(const CellGrid& grid, const std::vector<int32_t>& labels, int c) {
+  for (int r = 1; r < grid.rows; ++r) {
+    if (labels[r * grid.cols + c] != labels[c]) return kNoLabel;
+  }
+  return labels[c];
+}
+
+// The inside of a vertical cylinder of `radius` whose far wall is 1 m away, turning by
+// `column_angle` radians from one column to the next.
+CellGrid CylinderInside(float radius, float column_angle) {
+  return BentSurface([&](int c) { return column_angle * static_cast<float>(c - 6); },
+                     [&](float phi, int) {
+                       return Eigen::Vector3f(radius * std::sin(phi), 0.0f,
+                                              1.0f - radius + radius * std::cos(phi));
+                     });
+}
+
+TEST(SegmentCells, TheInsideOfABowlIsOneSegment) {
+  // Radius 8 cm, 1.2 cm of arc per column (8.6°): across the three columns a concave edge
+  // compares, the normals turn by 26°, more than concave_angle_deg.
+  const CellGrid g = CylinderInside(0.08f, 0.15f);
+  std::vector<int32_t> labels;
+  // Columns 2-9 are one segment. The two columns at each border stay apart: there the surface
+  // cannot be followed a step further, and an edge that cannot be judged stays a crease.
+  EXPECT_EQ(GeometricSegments(g, &labels), 5);
+  const int32_t inside = ColumnLabel(g, labels, 2);
+  ASSERT_NE(inside, kNoLabel);
+  for (int c = 3; c <= 9; ++c) EXPECT_EQ(ColumnLabel(g, labels, c), inside) << "column " << c;
+}
+
+TEST(SegmentCells, ATighterCurveIsACrease) {
+  // Radius 3 cm, 1.2 cm per column: the normals turn by 69° across, more than a gentle curve.
+  const CellGrid g = CylinderInside(0.03f, 0.4f);
+  std::vector<int32_t> labels;
+  EXPECT_EQ(GeometricSegments(g, &labels), 12);
+}
+
+TEST(SegmentCells, AConcaveCreaseBetweenFlatSidesSplits) {
+  // Two flat faces meeting at a concave crease between columns 5 and 6, normals 40° apart.
+  // Every edge whose compared columns straddle the crease is one (4|5, 5|6, 6|7), so the two
+  // columns beside it come out alone, as they always did: the faces, and those two slivers.
+  const float half = 20.0f * 3.14159265f / 180.0f;
+  const CellGrid g = BentSurface([&](int c) { return c <= 5 ? -half : half; },
+                                 [&](float, int c) {
+                                   const float x = 0.012f * (static_cast<float>(c) - 5.5f);
+                                   return Eigen::Vector3f(x, 0.0f, 1.0f - std::abs(x) * std::tan(half));
+                                 });
+  std::vector<int32_t> labels;
+  EXPECT_EQ(GeometricSegments(g, &labels), 4);
+  EXPECT_EQ(ColumnLabel(g, labels, 0), ColumnLabel(g, labels, 4));
+  EXPECT_EQ(ColumnLabel(g, labels, 7), ColumnLabel(g, labels, 11));
+  EXPECT_NE(ColumnLabel(g, labels, 0), ColumnLabel(g, labels, 11));
 }
 
 }  // namespace

@@ -192,14 +192,15 @@ TEST_P(PlanesOnMosd, FindsTheTableAndPureCandidatesOfTheObjects) {
 }
 
 // Measured (default options, step 4): purity 100% on every scene; coverage 100% on the box,
-// cylinder and mixed scenes, 13/14 on test55, 11/15 on test64.
+// cylinder and mixed scenes and on test55, 13/15 on test64 (session 13: gentle concave curves
+// are no creases; before, 13/14 and 12/15).
 INSTANTIATE_TEST_SUITE_P(
     Real, PlanesOnMosd,
     ::testing::Values(SceneCase{"test0", 0.95, 0.95}, SceneCase{"test8", 0.95, 0.95},
                       SceneCase{"test16", 0.95, 0.95}, SceneCase{"test20", 0.95, 0.95},
                       SceneCase{"test24", 0.95, 0.95}, SceneCase{"test31", 0.95, 0.95},
                       SceneCase{"test38", 0.95, 0.95}, SceneCase{"test50", 0.95, 0.95},
-                      SceneCase{"test55", 0.95, 0.9}, SceneCase{"test64", 0.95, 0.7}),
+                      SceneCase{"test55", 0.95, 0.95}, SceneCase{"test64", 0.95, 0.85}),
     [](const ::testing::TestParamInfo<SceneCase>& info) { return std::string(info.param.name); });
 
 class DepthSegmentsOnMosd : public ::testing::TestWithParam<SceneCase> {};
@@ -213,15 +214,15 @@ TEST_P(DepthSegmentsOnMosd, FindsPureCandidatesWithoutAPlaneModel) {
 }
 
 // Measured (default options, step 4): purity 100% on the box and cylinder scenes, 8/9 on
-// test50, 20/26 on test55 (the rest are pieces of the table), 22/23 on test64; coverage 100%
-// but 13/14 on test55 and 10/15 on test64.
+// test50, 17/23 on test55 (the rest are pieces of the table), 21/22 on test64; coverage 100%
+// but 11/15 on test64 (session 13; before, 20/26 and 22/23 pure, 13/14 and 10/15 covered).
 INSTANTIATE_TEST_SUITE_P(
     Real, DepthSegmentsOnMosd,
     ::testing::Values(SceneCase{"test0", 0.95, 0.95}, SceneCase{"test8", 0.95, 0.95},
                       SceneCase{"test16", 0.95, 0.95}, SceneCase{"test20", 0.95, 0.95},
                       SceneCase{"test24", 0.95, 0.95}, SceneCase{"test31", 0.95, 0.95},
                       SceneCase{"test38", 0.95, 0.95}, SceneCase{"test50", 0.85, 0.95},
-                      SceneCase{"test55", 0.7, 0.9}, SceneCase{"test64", 0.9, 0.6}),
+                      SceneCase{"test55", 0.7, 0.95}, SceneCase{"test64", 0.9, 0.7}),
     [](const ::testing::TestParamInfo<SceneCase>& info) { return std::string(info.param.name); });
 
 }  // namespace
