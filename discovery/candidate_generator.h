@@ -92,8 +92,9 @@ struct SegmentationOptions {
   int normal_radius_px = 4;
   // Neighbouring cells whose normals differ by more than this across a concave crease (the
   // edge between a box and the table, or between stacked objects) are split. Judged on the
-  // cells beside the edge, so a crease blurred by the normal estimate still counts. Default
-  // 15°, (0, 180]; 180 disables the split.
+  // cells beside the edge, so a crease blurred by the normal estimate still counts. A surface
+  // that bends on evenly beyond both sides (a bowl's inside, up to 30° across) is no crease.
+  // Default 15°, (0, 180]; 180 disables the split.
   double concave_angle_deg = 15.0;
   // Colour over-segmentation, step 1: graph-based colour regions (Felzenszwalb-Huttenlocher on
   // the cells), scale k of the merge threshold Int(C) + k / |C| in L*a*b* units x cells; larger

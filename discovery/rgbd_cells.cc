@@ -182,8 +182,8 @@ constexpr float kMinCurveSideShare = 0.75f;
 // a crease blurs the normals of the cells on it, not of those beside it. Normals facing the
 // camera: across a convex edge (na - nb)·(pa - pb) > 0, across a concave one it is negative
 // (Stein et al., LCCP). Normals closer than acos(cos_crease) make no crease. Nor does a
-// surface that keeps bending the same concave way beyond a and b (a bowl's inside, curved
-// tighter than the cells a and b span): a crease has flat sides, so the normals one step
+// surface that keeps bending the same concave way beyond a and b (a bowl's inside, which turns
+// by more than acos(cos_crease) from a to b): a crease has flat sides, so the normals one step
 // further out on each side turn by little, while on an even curve each side turns by about
 // r / (2r + 1) of the turn between a and b.
 Crease ClassifyEdge(const CellGrid& grid, int i, int j, float cos_crease) {
