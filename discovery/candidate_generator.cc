@@ -15,6 +15,17 @@ namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
+// What hangs on a wall faces the room (a calendar, a clock, a notepad): a cell close in front
+// of a vertical support is foreground only when its normal lies within 60° of the support's,
+// or it has none. A surface that leaves the wall sideways is part of the furniture: the top
+// of a shelf board running into a bookcase's side panel, the board's front edge (BENCHMARKS.md
+// "Session 14").
+constexpr float kMinWallFacingCos = 0.5f;  // cos 60°
+
+bool FacesOutFrom(const internal::CellGrid& grid, int cell, const SupportPlane& wall) {
+  return !grid.HasNormal(cell) || std::abs(grid.normals[cell].dot(wall.normal)) >= kMinWallFacingCos;
+}
+
 // Config files are written by hand: a misspelt key must not pass silently as a default.
 void RejectUnknownKeys(const nlohmann::json& j, std::initializer_list<const char*> known,
                        std::string_view what) {
@@ -305,7 +316,11 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
             break;
           }
         } else if (h > 0.0f && h <= (plane.plane.vertical ? max_height_vertical : max_height) && !above) {
-          above = plane.plane.vertical || plane.InsideHull(p, margin);
+          if (plane.plane.vertical) {
+            above = FacesOutFrom(grid, c, plane.plane);
+          } else {
+            above = plane.InsideHull(p, margin);
+          }
         }
       }
       kind[c] = on_plane ? internal::CellKind::kPlane : internal::CellKind::kFree;

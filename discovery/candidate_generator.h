@@ -24,8 +24,8 @@
 //      Large flat faces of objects standing on a support (a keyboard's top, a monitor's
 //      screen) are no supports (min_support_spacing).
 //   3. Cells between a plane and max_height above it (inside a horizontal plane's convex hull;
-//      max_height_vertical in front of a vertical one) are the foreground; cells on a plane
-//      are not.
+//      max_height_vertical in front of a vertical one, facing out from it) are the foreground;
+//      cells on a plane are not.
 //   4. Segments: depth-continuous neighbours, cut at concave creases, then a colour
 //      over-segmentation whose regions merge back unless they look like separate objects
 //      (SegmentationOptions). "planes" then joins the inside of an open container to its
@@ -203,8 +203,8 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // 0.5 (the paper's 50 cm), > 0.
     double max_height = 0.5;
     // In front of a vertical support (a wall, a pin board) points count up to this distance,
-    // metres: what hangs on a wall is thin, and what stands near one has a floor, a table or a
-    // shelf below it. Default 0.08 (the simulated offices: 0.08 and 0.15 against the 0.5 of
+    // metres, where their surface faces out from it (within 60°): what hangs on a wall is thin
+    // and faces the room, and what stands near one has a floor, a table or a shelf below it. Default 0.08 (the simulated offices: 0.08 and 0.15 against the 0.5 of
     // max_height, BENCHMARKS.md "Session 12"), > 0.
     double max_height_vertical = 0.08;
     // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth

@@ -412,6 +412,30 @@ TEST(PlaneCandidateGenerator, OnlyWhatHangsCloseToAWallIsForeground) {
   EXPECT_TRUE(objects_found(far).contains(kBlueBox));
 }
 
+// A bookcase's shelf board runs into its side panel: the board's top lies within
+// max_height_vertical in front of the panel, but it leaves the wall sideways and is furniture,
+// not something hanging there. A plaque on the same wall faces the room and stays an object.
+// The board (7 cm deep, 1 cm thick) is 0.55 m above the table: out of the table's reach.
+TEST(PlaneCandidateGenerator, WhatLeavesAWallSidewaysIsNoObjectOnIt) {
+  const std::vector<Box> on_the_wall = {
+      {{-0.35, kWallY - 0.02, 1.35}, {-0.05, kWallY, 1.6}, kRedBox, {200, 30, 30}},
+      {{0.05, kWallY - 0.07, 1.3}, {0.5, kWallY, 1.31}, kBlueBox, {30, 60, 200}}};
+  const RenderedScene scene =
+      RenderTabletop(false, {0.0, 0.3, 1.85}, {0.05, kWallY, 1.3}, 0.0, on_the_wall);
+  ASSERT_GT(PixelsOf(scene.truth, kRedBox), 2000);
+  ASSERT_GT(PixelsOf(scene.truth, kBlueBox), 3000);
+  auto generator = MakeGenerator("planes", nullptr);
+  ASSERT_NE(generator, nullptr);
+  auto candidates = generator->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  ASSERT_TRUE(candidates.ok()) << candidates.status();
+  const std::set<uint16_t> found = ObjectsOfPureCandidates(*candidates, scene.truth);
+  EXPECT_TRUE(found.contains(kRedBox));
+  for (const Candidate& c : *candidates) {
+    EXPECT_NE(Majority(c, scene.truth).first, kBlueBox)
+        << "the board's top is a candidate of " << c.pixels.size() << " pixels";
+  }
+}
+
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {
   const RenderedScene& scene = Tabletop();
   auto generator = MakeGenerator("planes");
