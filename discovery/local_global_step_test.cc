@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <limits>
 #include <random>
 
@@ -87,6 +88,105 @@ TEST(LocalStep, MinClusterSizeDropsSingleSightings) {
   ASSERT_TRUE(result.ok());
   EXPECT_EQ(result->clusters, 2u);
   EXPECT_TRUE(result->partial_models.empty());
+}
+
+// A box standing in a frame whose table top (z = kTableZ, world = camera frame) is its
+// support plane.
+constexpr float kTableZ = 0.75f;
+Candidate StandingBox(uint64_t frame, uint32_t k, const Eigen::Vector3f& centre, const Eigen::Vector3f& size) {
+  Candidate c;
+  c.id = (frame << 12) | k;
+  c.frame_id = frame;
+  c.sequence_id = 1;
+  c.points_camera = BoxPoints(centre, size, static_cast<uint32_t>(c.id));
+  SupportPlane table;
+  table.normal = Eigen::Vector3f::UnitZ();
+  table.d = -kTableZ;
+  c.support_planes = {table};
+  return c;
+}
+
+// Clusters of a foot seen in frames [0, 5) and a part seen in frames [first, first + 5) after
+// JoinHoveringParts: how many clusters come out.
+size_t ClustersAfterJoining(const Eigen::Vector3f& foot_centre, const Eigen::Vector3f& foot_size,
+                            const Eigen::Vector3f& part_centre, const Eigen::Vector3f& part_size,
+                            uint64_t first = 0) {
+  std::vector<Candidate> candidates;
+  std::vector<std::vector<uint32_t>> clusters(2);
+  for (uint64_t f = 0; f < 5; ++f) {
+    clusters[0].push_back(static_cast<uint32_t>(candidates.size()));
+    candidates.push_back(StandingBox(f, 0, foot_centre, foot_size));
+    clusters[1].push_back(static_cast<uint32_t>(candidates.size()));
+    candidates.push_back(StandingBox(first + f, 1, part_centre, part_size));
+  }
+  const auto joined = internal::JoinHoveringParts(candidates, clusters);
+  size_t members = 0;
+  for (const auto& cluster : joined) {
+    EXPECT_TRUE(std::is_sorted(cluster.begin(), cluster.end()));
+    members += cluster.size();
+  }
+  EXPECT_EQ(members, candidates.size());
+  return joined.size();
+}
+
+const Eigen::Vector3f kFootCentre(0.0f, 0.0f, kTableZ + 0.01f);  // 16 x 16 x 2 cm
+const Eigen::Vector3f kFootSize(0.16f, 0.16f, 0.02f);
+const Eigen::Vector3f kHeadSize(0.16f, 0.08f, 0.06f);
+
+TEST(JoinHoveringParts, ALampsHeadJoinsItsFoot) {
+  // The head hovers 30 cm above the table, its centre 5 cm off the foot's.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize), 1u);
+}
+
+TEST(JoinHoveringParts, WhatRestsOnAnotherThingOrStandsBesideItStaysApart) {
+  // A mug on a book: its base is 3 cm above the table, it does not hover.
+  EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.015f}, {0.2f, 0.15f, 0.03f},
+                                 {0.0f, 0.0f, kTableZ + 0.08f}, {0.08f, 0.08f, 0.1f}),
+            2u);
+  // A box on a raised flat stand: it hovers, but touches the stand (no gap).
+  EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.11f}, kFootSize, {0.0f, 0.0f, kTableZ + 0.15f},
+                                 kHeadSize),
+            2u);
+  // The head beside the foot, not above it.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.3f, 0.0f, kTableZ + 0.33f}, kHeadSize), 2u);
+  // What stands under it is no flat foot (a pot under a missed shelf board's books).
+  EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.06f}, {0.16f, 0.16f, 0.12f},
+                                 {0.0f, 0.0f, kTableZ + 0.33f}, kHeadSize),
+            2u);
+  // A flat piece hovering: a shelf board the planes missed.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.0f, 0.0f, kTableZ + 0.3f}, {0.3f, 0.2f, 0.02f}), 2u);
+  // Never seen in the same frames.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize, 5), 2u);
+}
+
+TEST(LocalStep, JoinsALampsHeadToItsFootUnlessSwitchedOff) {
+  std::vector<Candidate> candidates;
+  for (uint64_t f = 0; f < 5; ++f) {
+    for (uint32_t k = 0; k < 2; ++k) {
+      Candidate c = StandingBox(f, k, k == 0 ? kFootCentre : Eigen::Vector3f(0.05f, 0.0f, kTableZ + 0.33f),
+                                k == 0 ? kFootSize : kHeadSize);
+      c.timestamp = 0.5 * static_cast<double>(f);
+      c.points_world = c.points_camera;
+      c.colors.assign(c.points_camera.size(), k == 0 ? std::array<uint8_t, 3>{200, 30, 30}
+                                                     : std::array<uint8_t, 3>{30, 40, 200});
+      ComputeFeatures(c, FeatureOptions::Local());
+      candidates.push_back(std::move(c));
+    }
+  }
+  auto theta = BoundExpression::Parse(kExpression, ConstraintRegistry::Builtin());
+  ASSERT_TRUE(theta.ok()) << theta.status();
+  LocalStepOptions options;
+  auto joined = RunLocalStep(candidates, *theta, options, FeatureOptions::Global());
+  ASSERT_TRUE(joined.ok()) << joined.status();
+  ASSERT_EQ(joined->partial_models.size(), 1u);
+  EXPECT_EQ(joined->partial_models[0].candidate_ids.size(), 10u);
+  options.join_hovering_parts = false;
+  auto apart = RunLocalStep(candidates, *theta, options, FeatureOptions::Global());
+  ASSERT_TRUE(apart.ok()) << apart.status();
+  EXPECT_EQ(apart->partial_models.size(), 2u);
+  nlohmann::json j = options;
+  EXPECT_FALSE(j.at("join_hovering_parts").get<bool>());
+  EXPECT_FALSE(j.get<LocalStepOptions>().join_hovering_parts);
 }
 
 TEST(GlobalStep, SameObjectsFromTwoVisitsBecomeOneObjectEach) {

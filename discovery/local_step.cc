@@ -1,9 +1,12 @@
 #include "discovery/local_step.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "absl/strings/str_cat.h"
 #include "common/status_macros.h"
+#include "discovery/constraints/support.h"
+#include "discovery/disjoint_sets.h"
 
 namespace lrod::discovery {
 
@@ -27,7 +30,8 @@ void to_json(nlohmann::json& j, const LocalStepOptions& o) {
        {"csg", o.csg},
        {"clustering", o.clustering},
        {"models", o.models},
-       {"min_cluster_size", o.min_cluster_size}};
+       {"min_cluster_size", o.min_cluster_size},
+       {"join_hovering_parts", o.join_hovering_parts}};
 }
 
 void from_json(const nlohmann::json& j, LocalStepOptions& o) {
@@ -37,7 +41,185 @@ void from_json(const nlohmann::json& j, LocalStepOptions& o) {
   if (j.contains("clustering")) o.clustering = j.at("clustering").get<ClusterOptions>();
   if (j.contains("models")) o.models = j.at("models").get<ModelOptions>();
   o.min_cluster_size = j.value("min_cluster_size", o.min_cluster_size);
+  o.join_hovering_parts = j.value("join_hovering_parts", o.join_hovering_parts);
 }
+
+namespace internal {
+namespace {
+
+// How one candidate stands: from its frame's horizontal support under Θsupport's rule.
+struct Standing {
+  bool on_support = false;
+  float base_above_support = 0.0f;         // metres
+  Eigen::Vector3f up_world = Eigen::Vector3f::Zero();
+};
+
+// At most this many points of a candidate are looked at: quantiles need no more.
+constexpr size_t kSampledPoints = 400;
+
+// Candidates in the pipeline may hold camera-frame points only (see MergeCandidates).
+std::vector<Eigen::Vector3f> SampledWorldPoints(const Candidate& c) {
+  const bool camera = c.points_world.empty();
+  const std::vector<Eigen::Vector3f>& points = camera ? c.points_camera : c.points_world;
+  const Eigen::Isometry3f pose = c.pose.cast<float>();
+  std::vector<Eigen::Vector3f> out;
+  const size_t stride = std::max<size_t>(1, points.size() / kSampledPoints);
+  for (size_t i = 0; i < points.size(); i += stride) {
+    if (points[i].allFinite()) out.push_back(camera ? Eigen::Vector3f(pose * points[i]) : points[i]);
+  }
+  return out;
+}
+
+float Quantile(std::vector<float> v, float q) {
+  if (v.empty()) return 0.0f;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::floor(q * v.size())));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+Standing StandingOf(const Candidate& c, const std::vector<Eigen::Vector3f>& world) {
+  Standing s;
+  if (world.empty()) return s;
+  const Eigen::Isometry3f to_camera = c.pose.inverse().cast<float>();
+  const SupportOptions support;  // Θsupport's defaults: 80% of the points 0-0.5 m above
+  std::vector<float> heights;
+  for (const SupportPlane& plane : c.support_planes) {
+    if (plane.vertical) continue;
+    heights.clear();
+    size_t inside = 0;
+    for (const Eigen::Vector3f& p : world) {
+      const float h = plane.HeightOf(to_camera * p);
+      heights.push_back(h);
+      inside += h >= -support.tolerance && h <= support.max_height;
+    }
+    if (static_cast<double>(inside) < support.min_fraction * static_cast<double>(heights.size())) continue;
+    const float base = Quantile(heights, support.base_quantile);
+    if (base < -support.tolerance) continue;
+    // The nearest support below: the lowest base.
+    if (!s.on_support || base < s.base_above_support) {
+      s.on_support = true;
+      s.base_above_support = base;
+      s.up_world = (c.pose.linear().cast<float>() * plane.normal).normalized();
+    }
+  }
+  return s;
+}
+
+float Median(std::vector<float> v) { return Quantile(std::move(v), 0.5f); }
+
+}  // namespace
+
+std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> candidates,
+                                                     std::vector<std::vector<uint32_t>> clusters) {
+  constexpr float kMinHover = 0.05f;       // a base this far above the support hovers
+  constexpr float kMinGap = 0.02f;         // the foot ends this far below it: not touching
+  constexpr float kMaxGap = 0.5f;          // ... and within Θsupport's reach
+  constexpr float kMaxFootHeight = 0.03f;  // a foot is flat; what hovers is not
+  const size_t n = clusters.size();
+  if (n < 2) return clusters;
+  std::vector<std::vector<Eigen::Vector3f>> world(candidates.size());
+  std::vector<Standing> standing(candidates.size());
+  Eigen::Vector3f up_sum = Eigen::Vector3f::Zero();
+  for (const auto& cluster : clusters) {
+    for (uint32_t i : cluster) {
+      world[i] = SampledWorldPoints(candidates[i]);
+      standing[i] = StandingOf(candidates[i], world[i]);
+      if (standing[i].on_support) up_sum += standing[i].up_world;
+    }
+  }
+  if (up_sum.norm() < 1e-3f) return clusters;
+  const Eigen::Vector3f up = up_sum.normalized();
+  auto across = [&](const Eigen::Vector3f& p) -> Eigen::Vector3f { return p - up.dot(p) * up; };
+
+  struct Part {
+    bool hovers = false;
+    float bottom = 0.0f, top = 0.0f;  // along up, world frame
+    Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // across up
+    float radius = 0.0f;
+    std::vector<uint64_t> frames;  // ascending, distinct
+  };
+  std::vector<Part> parts(n);
+  for (size_t k = 0; k < n; ++k) {
+    Part& part = parts[k];
+    std::vector<float> bases, bottoms, tops;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    size_t count = 0;
+    for (uint32_t i : clusters[k]) {
+      if (standing[i].on_support) bases.push_back(standing[i].base_above_support);
+      std::vector<float> along;
+      for (const Eigen::Vector3f& p : world[i]) {
+        along.push_back(up.dot(p));
+        sum += across(p).cast<double>();
+        ++count;
+      }
+      if (!along.empty()) {
+        bottoms.push_back(Quantile(along, 0.05f));
+        tops.push_back(Quantile(along, 0.95f));
+      }
+      part.frames.push_back(candidates[i].frame_id);
+    }
+    std::sort(part.frames.begin(), part.frames.end());
+    part.frames.erase(std::unique(part.frames.begin(), part.frames.end()), part.frames.end());
+    if (count == 0) continue;
+    part.centre = (sum / static_cast<double>(count)).cast<float>();
+    std::vector<float> distances;
+    for (uint32_t i : clusters[k]) {
+      for (const Eigen::Vector3f& p : world[i]) distances.push_back((across(p) - part.centre).norm());
+    }
+    part.radius = Quantile(distances, 0.9f);
+    part.bottom = Median(bottoms);
+    part.top = Median(tops);
+    part.hovers = 2 * bases.size() >= clusters[k].size() && !bases.empty() && Median(bases) >= kMinHover;
+  }
+  auto shared_frames = [](const Part& a, const Part& b) {
+    size_t shared = 0;
+    for (size_t i = 0, j = 0; i < a.frames.size() && j < b.frames.size();) {
+      if (a.frames[i] == b.frames[j]) {
+        ++shared, ++i, ++j;
+      } else if (a.frames[i] < b.frames[j]) {
+        ++i;
+      } else {
+        ++j;
+      }
+    }
+    return shared;
+  };
+  DisjointSets sets(n);
+  for (size_t u = 0; u < n; ++u) {
+    if (!parts[u].hovers || clusters[u].size() < 2) continue;
+    // A flat piece that hovers is a piece of a shelf board the frame's planes missed.
+    if (parts[u].top - parts[u].bottom <= kMaxFootHeight) continue;
+    int best = -1;
+    float best_gap = kMaxGap;
+    for (size_t l = 0; l < n; ++l) {
+      if (l == u || clusters[l].size() < 2 || parts[l].frames.empty()) continue;
+      if (parts[l].top - parts[l].bottom > kMaxFootHeight) continue;
+      const float gap = parts[u].bottom - parts[l].top;
+      if (gap < kMinGap || gap > best_gap) continue;
+      if ((parts[u].centre - parts[l].centre).norm() > parts[l].radius) continue;
+      const size_t fewer = std::min(parts[u].frames.size(), parts[l].frames.size());
+      if (2 * shared_frames(parts[u], parts[l]) < fewer) continue;
+      best = static_cast<int>(l);
+      best_gap = gap;
+    }
+    if (best >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(best));
+  }
+  std::vector<std::vector<uint32_t>> joined;
+  std::vector<int> slot(n, -1);
+  for (size_t k = 0; k < n; ++k) {
+    const uint32_t root = sets.Find(static_cast<uint32_t>(k));
+    if (slot[root] < 0) {
+      slot[root] = static_cast<int>(joined.size());
+      joined.emplace_back();
+    }
+    auto& into = joined[slot[root]];
+    into.insert(into.end(), clusters[k].begin(), clusters[k].end());
+  }
+  for (auto& cluster : joined) std::sort(cluster.begin(), cluster.end());
+  return joined;
+}
+
+}  // namespace internal
 
 absl::StatusOr<LocalStepResult> RunLocalStep(std::span<const Candidate> candidates,
                                              const BoundExpression& theta,
@@ -50,6 +232,9 @@ absl::StatusOr<LocalStepResult> RunLocalStep(std::span<const Candidate> candidat
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,
                         ClusterCsg(graph, options.clustering));
   result.clusters = clusters.size();
+  if (options.join_hovering_parts) {
+    clusters = internal::JoinHoveringParts(candidates, std::move(clusters));
+  }
 
   uint64_t index = 0;
   for (const std::vector<uint32_t>& cluster : clusters) {

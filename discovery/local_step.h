@@ -36,6 +36,10 @@ struct LocalStepOptions {
   // Clusters with fewer candidates make no partial model: an object is a pattern that recurs,
   // and a single sighting does not. Default 2. Must be >= 1.
   int min_cluster_size = 2;
+  // Join a cluster that hovers above its support to the flat foot beneath it that holds it up
+  // (internal::JoinHoveringParts): a monitor's screen and its base, a lamp's head and its foot,
+  // whose neck or pole is too thin to be a candidate. Before min_cluster_size. Default true.
+  bool join_hovering_parts = true;
 
   absl::Status Validate() const;
 };
@@ -62,6 +66,25 @@ struct LocalStepResult {
   size_t csg_edges = 0;
   size_t clusters = 0;  // before min_cluster_size
 };
+
+namespace internal {
+// Joins clusters of `candidates` (indices) that are parts of one object held up by something
+// too thin to be a candidate: a monitor's screen on its neck above its base, a lamp's head on
+// its pole above its foot. A cluster hovers when the median over its candidates standing on a
+// horizontal support of their frame (Θsupport's rule, at least half of them) of their base's
+// height (5% quantile) above it is at least 5 cm. A hovering cluster taller than 3 cm (along
+// up: median of its candidates' 95% minus 5% quantiles) joins the foot beneath it: a cluster
+// at most 3 cm tall whose top lies 2-50 cm below the hovering one's bottom, within whose radius
+// (90% quantile of its points' distances across up from its centre) the hovering one's centre
+// lies, seen in at least half the frames of the one of the two seen in fewer; of several, the
+// nearest below. Both need two candidates. A thing resting on another (a mug on a book) touches
+// it and stays apart; a hovering flat piece is a shelf board the frame's planes missed, and what
+// stands under a missed board is seldom flat. Up is the mean normal of the candidates'
+// horizontal supports in the world frame; none, no joining. Each joined cluster is sorted and
+// takes the place of its first part.
+std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> candidates,
+                                                     std::vector<std::vector<uint32_t>> clusters);
+}  // namespace internal
 
 // Runs the local step on `candidates` (all of one sequence, or any set when Θ has no `seq`).
 // `theta` is Θlocal bound with the options' constraint options; `global_features` says which
