@@ -57,15 +57,25 @@ struct Standing {
 // At most this many points of a candidate are looked at: quantiles need no more.
 constexpr size_t kSampledPoints = 400;
 
-// Candidates in the pipeline may hold camera-frame points only (see MergeCandidates).
-std::vector<Eigen::Vector3f> SampledWorldPoints(const Candidate& c) {
-  const bool camera = c.points_world.empty();
-  const std::vector<Eigen::Vector3f>& points = camera ? c.points_camera : c.points_world;
+// A sample of a candidate's points in both frames. Candidates in the pipeline may hold
+// camera-frame points only (see MergeCandidates).
+struct SampledPoints {
+  std::vector<Eigen::Vector3f> camera;
+  std::vector<Eigen::Vector3f> world;
+};
+
+SampledPoints SampleOf(const Candidate& c) {
+  const bool have_camera = !c.points_camera.empty();
+  const std::vector<Eigen::Vector3f>& points = have_camera ? c.points_camera : c.points_world;
   const Eigen::Isometry3f pose = c.pose.cast<float>();
-  std::vector<Eigen::Vector3f> out;
+  const Eigen::Isometry3f inverse = pose.inverse();
+  SampledPoints out;
   const size_t stride = std::max<size_t>(1, points.size() / kSampledPoints);
   for (size_t i = 0; i < points.size(); i += stride) {
-    if (points[i].allFinite()) out.push_back(camera ? Eigen::Vector3f(pose * points[i]) : points[i]);
+    const Eigen::Vector3f& p = points[i];
+    if (!p.allFinite()) continue;
+    out.camera.push_back(have_camera ? p : Eigen::Vector3f(inverse * p));
+    out.world.push_back(have_camera ? Eigen::Vector3f(pose * p) : p);
   }
   return out;
 }
@@ -77,30 +87,18 @@ float Quantile(std::vector<float> v, float q) {
   return v[k];
 }
 
-Standing StandingOf(const Candidate& c, const std::vector<Eigen::Vector3f>& world) {
+// On the nearest horizontal support below (the lowest base) that Θsupport's defaults accept.
+Standing StandingOf(const Candidate& c, const std::vector<Eigen::Vector3f>& camera) {
   Standing s;
-  if (world.empty()) return s;
-  const Eigen::Isometry3f to_camera = c.pose.inverse().cast<float>();
-  const SupportOptions support;  // Θsupport's defaults: 80% of the points 0-0.5 m above
+  const SupportOptions support;
   std::vector<float> heights;
   for (const SupportPlane& plane : c.support_planes) {
     if (plane.vertical) continue;
-    heights.clear();
-    size_t inside = 0;
-    for (const Eigen::Vector3f& p : world) {
-      const float h = plane.HeightOf(to_camera * p);
-      heights.push_back(h);
-      inside += h >= -support.tolerance && h <= support.max_height;
-    }
-    if (static_cast<double>(inside) < support.min_fraction * static_cast<double>(heights.size())) continue;
-    const float base = Quantile(heights, support.base_quantile);
-    if (base < -support.tolerance) continue;
-    // The nearest support below: the lowest base.
-    if (!s.on_support || base < s.base_above_support) {
-      s.on_support = true;
-      s.base_above_support = base;
-      s.up_world = (c.pose.linear().cast<float>() * plane.normal).normalized();
-    }
+    const std::optional<float> base = SupportBase(plane, camera, support, heights);
+    if (!base.has_value() || (s.on_support && *base >= s.base_above_support)) continue;
+    s.on_support = true;
+    s.base_above_support = *base;
+    s.up_world = (c.pose.linear().cast<float>() * plane.normal).normalized();
   }
   return s;
 }
@@ -122,8 +120,9 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   Eigen::Vector3f up_sum = Eigen::Vector3f::Zero();
   for (const auto& cluster : clusters) {
     for (uint32_t i : cluster) {
-      world[i] = SampledWorldPoints(candidates[i]);
-      standing[i] = StandingOf(candidates[i], world[i]);
+      SampledPoints sample = SampleOf(candidates[i]);
+      standing[i] = StandingOf(candidates[i], sample.camera);
+      world[i] = std::move(sample.world);
       if (standing[i].on_support) up_sum += standing[i].up_world;
     }
   }

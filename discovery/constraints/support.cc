@@ -13,27 +13,6 @@ namespace {
 
 bool InRange(float v, float low, float high) { return std::isfinite(v) && v >= low && v <= high; }
 
-bool SupportedBy(const SupportPlane& plane, const std::vector<Eigen::Vector3f>& points,
-                 const SupportOptions& o, std::vector<float>& heights) {
-  heights.clear();
-  size_t inside = 0;
-  for (const auto& p : points) {
-    if (!p.allFinite()) continue;
-    const float h = plane.HeightOf(p);
-    heights.push_back(h);
-    if (h >= -o.tolerance && h <= o.max_height) ++inside;
-  }
-  if (heights.empty()) return false;
-  if (static_cast<double>(inside) < static_cast<double>(o.min_fraction) * heights.size()) {
-    return false;
-  }
-  const size_t k = std::min(heights.size() - 1,
-                            static_cast<size_t>(std::floor(o.base_quantile * heights.size())));
-  std::nth_element(heights.begin(), heights.begin() + k, heights.end());
-  const float base = heights[k];
-  return base >= -o.tolerance && base <= o.max_base_height.value_or(o.max_height);
-}
-
 }  // namespace
 
 absl::Status SupportOptions::Validate() const {
@@ -79,6 +58,29 @@ void from_json(const nlohmann::json& j, SupportOptions& o) {
   }
 }
 
+std::optional<float> SupportBase(const SupportPlane& plane, std::span<const Eigen::Vector3f> points,
+                                 const SupportOptions& o, std::vector<float>& heights) {
+  heights.clear();
+  size_t inside = 0;
+  for (const auto& p : points) {
+    if (!p.allFinite()) continue;
+    const float h = plane.HeightOf(p);
+    heights.push_back(h);
+    if (h >= -o.tolerance && h <= o.max_height) ++inside;
+  }
+  if (heights.empty()) return std::nullopt;
+  if (static_cast<double>(inside) < static_cast<double>(o.min_fraction) * heights.size()) {
+    return std::nullopt;
+  }
+  const size_t k = std::min(heights.size() - 1,
+                            static_cast<size_t>(std::floor(o.base_quantile * heights.size())));
+  std::nth_element(heights.begin(), heights.begin() + k, heights.end());
+  const float base = heights[k];
+  // A candidate reaching through the plane (a chair leg below a table) is not on it.
+  if (base < -o.tolerance || base > o.max_base_height.value_or(o.max_height)) return std::nullopt;
+  return base;
+}
+
 bool IsSupported(const Candidate& h, const SupportOptions& options, bool horizontal_only) {
   if (h.support_planes.empty()) return false;
   std::vector<Eigen::Vector3f> scratch;
@@ -88,7 +90,7 @@ bool IsSupported(const Candidate& h, const SupportOptions& options, bool horizon
   heights.reserve(points.size());
   for (const SupportPlane& plane : h.support_planes) {
     if (horizontal_only && plane.vertical) continue;
-    if (SupportedBy(plane, points, options, heights)) return true;
+    if (SupportBase(plane, points, options, heights).has_value()) return true;
   }
   return false;
 }

@@ -5,6 +5,8 @@
 
 #include <memory>
 #include <optional>
+#include <span>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -38,6 +40,12 @@ struct SupportOptions {
 };
 void to_json(nlohmann::json& j, const SupportOptions& o);
 void from_json(const nlohmann::json& j, SupportOptions& o);
+
+// The base of `points` (camera frame) above `plane`, its base_quantile of their heights, when
+// the plane supports them under `options`; nullopt when it does not or no point is finite.
+// `heights` is scratch.
+std::optional<float> SupportBase(const SupportPlane& plane, std::span<const Eigen::Vector3f> points,
+                                 const SupportOptions& options, std::vector<float>& heights);
 
 // True when some plane of h.support_planes (only the non-vertical ones when `horizontal_only`)
 // supports h under `options`. Uses points_camera (or pose^-1 * points_world). No points or no
