@@ -204,8 +204,9 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     double max_height = 0.5;
     // In front of a vertical support (a wall, a pin board) points count up to this distance,
     // metres, where their surface faces out from it (within 60°): what hangs on a wall is thin
-    // and faces the room, and what stands near one has a floor, a table or a shelf below it. Default 0.08 (the simulated offices: 0.08 and 0.15 against the 0.5 of
-    // max_height, BENCHMARKS.md "Session 12"), > 0.
+    // and faces the room, and what stands near one has a floor, a table or a shelf below it.
+    // Default 0.08 (the simulated offices: 0.08 and 0.15 against the 0.5 of max_height,
+    // BENCHMARKS.md "Session 12"), > 0.
     double max_height_vertical = 0.08;
     // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth
     // jump at the near rim cuts apart (internal::JoinContainerInsides). Default true.

@@ -70,18 +70,21 @@ struct LocalStepResult {
 namespace internal {
 // Joins clusters of `candidates` (indices) that are parts of one object held up by something
 // too thin to be a candidate: a monitor's screen on its neck above its base, a lamp's head on
-// its pole above its foot. A cluster hovers when the median over its candidates standing on a
-// horizontal support of their frame (Θsupport's rule, at least half of them) of their base's
-// height (5% quantile) above it is at least 5 cm. A hovering cluster taller than 3 cm (along
-// up: median of its candidates' 95% minus 5% quantiles) joins the foot beneath it: a cluster
-// at most 3 cm tall whose top lies 2-50 cm below the hovering one's bottom, within whose radius
-// (90% quantile of its points' distances across up from its centre) the hovering one's centre
-// lies, seen in at least half the frames of the one of the two seen in fewer; of several, the
-// nearest below. Both need two candidates. A thing resting on another (a mug on a book) touches
-// it and stays apart; a hovering flat piece is a shelf board the frame's planes missed, and what
-// stands under a missed board is seldom flat. Up is the mean normal of the candidates'
-// horizontal supports in the world frame; none, no joining. Each joined cluster is sorted and
-// takes the place of its first part.
+// its pole above its foot.
+//   - A cluster hovers when at least half its candidates stand on a horizontal support of their
+//     frame (Θsupport's rule, SupportBase) and the median height of their bases (5% quantile)
+//     above it is at least 5 cm.
+//   - Along up, a cluster's bottom is the median of its candidates' 5% quantiles, its top that
+//     of their 95% quantiles; its radius the 90% quantile of its points' distances across up
+//     from its centre.
+//   - A hovering cluster taller than 3 cm joins the foot beneath it: a cluster at most 3 cm
+//     tall whose top lies 2-50 cm below the hovering one's bottom, within whose radius the
+//     hovering one's centre lies, seen in at least half the frames of the one of the two seen
+//     in fewer; of several, the nearest below. Both need two candidates.
+// A thing resting on another (a mug on a book) touches it and stays apart; a hovering flat
+// piece is a shelf board the frame's planes missed, and what stands under a missed board is
+// seldom flat. Up is the mean normal of the candidates' horizontal supports in the world frame;
+// none, no joining. Each joined cluster is sorted and takes the place of its first part.
 std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> candidates,
                                                      std::vector<std::vector<uint32_t>> clusters);
 }  // namespace internal
