@@ -1245,6 +1245,10 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   LROD_RETURN_IF_ERROR(parse_error);
   if (!moved.empty()) LROD_RETURN_IF_ERROR(store_->Write(moved));
   std::sort(partials.begin(), partials.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  // Each model's number of points (its descriptor's geometry counts them), for picking the
+  // reference of an object before any member's points are read.
+  std::vector<size_t> model_points(partials.size());
+  for (size_t i = 0; i < partials.size(); ++i) model_points[i] = partials[i].descriptor.features.num_points;
   // The descriptors' features move into the CSG and are freed with it: held once, not twice.
   LROD_ASSIGN_OR_RETURN(discovery::GlobalClustering clustering,
                         discovery::ClusterPartialModelsMovingFeatures(partials, theta, options.global));
@@ -1259,34 +1263,49 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   std::vector<v1::ObjectRecord> object_records(num_clusters);
   std::vector<std::string> object_models(num_clusters);
   std::vector<absl::Status> build_status(num_clusters);
-  auto build = [&](size_t k) -> absl::Status {
-    std::vector<discovery::PartialModel> members;
-    for (uint32_t i : clustering.clusters[k]) {
-      const std::string key = keys::PartialModel(job_id, partials[i].id);
-      LROD_ASSIGN_OR_RETURN(std::optional<v1::PointModelData> points,
-                            ReadRecord<v1::PointModelData>(*store_, Table::kPartialModels, key));
-      if (!points.has_value()) {
-        return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ",
-                                                partials[i].id, " are missing from partial_models"));
-      }
-      absl::StatusOr<discovery::PointModel> model = wire::FromProto(*points);
-      if (!model.ok()) {
-        return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ", partials[i].id,
-                                                ": ", model.status().message()));
-      }
-      // What BuildObjectModel reads: ids, times and the points (not the descriptor).
-      discovery::PartialModel member;
-      member.id = partials[i].id;
-      member.sequence_id = partials[i].sequence_id;
-      member.candidate_ids = partials[i].candidate_ids;
-      member.first_seen = partials[i].first_seen;
-      member.last_seen = partials[i].last_seen;
-      member.model = std::move(*model);
-      members.push_back(std::move(member));
+  auto read_points = [&](uint32_t i) -> absl::StatusOr<discovery::PointModel> {
+    const std::string key = keys::PartialModel(job_id, partials[i].id);
+    LROD_ASSIGN_OR_RETURN(std::optional<v1::PointModelData> points,
+                          ReadRecord<v1::PointModelData>(*store_, Table::kPartialModels, key));
+    if (!points.has_value()) {
+      return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ", partials[i].id,
+                                              " are missing from partial_models"));
     }
-    std::vector<const discovery::PartialModel*> member_pointers;
-    for (const auto& m : members) member_pointers.push_back(&m);
-    const discovery::ObjectModel object = discovery::BuildObjectModel(member_pointers, options.global);
+    absl::StatusOr<discovery::PointModel> model = wire::FromProto(*points);
+    if (!model.ok()) {
+      return absl::DataLossError(absl::StrCat("job ", job_id, ": the points of partial model ", partials[i].id,
+                                              ": ", model.status().message()));
+    }
+    if (model->size() != model_points[i]) {
+      return absl::DataLossError(absl::StrCat("job ", job_id, ": partial model ", partials[i].id, " has ",
+                                              model->size(), " points, its stored descriptor says ",
+                                              model_points[i]));
+    }
+    return model;
+  };
+  // The members' points are read and merged one at a time (ModelMerger), so a cluster holds its
+  // reference, one member and the grid, however many sightings the object has; the reference
+  // is MergeModels' (most points, first of equals), so the model is BuildObjectModel's.
+  auto build = [&](size_t k) -> absl::Status {
+    const std::vector<uint32_t>& cluster = clustering.clusters[k];
+    std::vector<const discovery::PartialModel*> members;
+    for (uint32_t i : cluster) members.push_back(&partials[i]);
+    discovery::ObjectModel object = discovery::ObjectOfMembers(members);
+    size_t reference = 0;
+    for (size_t j = 1; j < cluster.size(); ++j) {
+      if (model_points[cluster[j]] > model_points[cluster[reference]]) reference = j;
+    }
+    LROD_ASSIGN_OR_RETURN(const discovery::PointModel reference_model, read_points(cluster[reference]));
+    discovery::ModelMerger merger(reference_model, options.global.models);
+    for (size_t j = 0; j < cluster.size(); ++j) {
+      if (j == reference) {
+        merger.AddReference();
+        continue;
+      }
+      LROD_ASSIGN_OR_RETURN(const discovery::PointModel part, read_points(cluster[j]));
+      merger.Add(part);
+    }
+    discovery::SetObjectModel(merger.Finish(), object);
     object_records[k] = ToObjectRecord(object, /*object_id=*/0, job_id, partial_by_id, stream_of_partial);
     v1::PointModelData model;
     wire::ToProto(object.model, &model);

@@ -327,11 +327,9 @@ absl::StatusOr<GlobalClustering> ClusterPartialModelsMovingFeatures(std::span<Pa
   return ClusterNodes(std::move(nodes), partial_models, theta, options);
 }
 
-ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options) {
+ObjectModel ObjectOfMembers(std::span<const PartialModel* const> members) {
   ObjectModel object;
-  std::vector<const PointModel*> parts;
   for (const PartialModel* p : members) {
-    parts.push_back(&p->model);
     object.partial_model_ids.push_back(p->id);
     object.candidate_ids.insert(object.candidate_ids.end(), p->candidate_ids.begin(), p->candidate_ids.end());
     object.sequence_ids.push_back(p->sequence_id);
@@ -347,8 +345,19 @@ ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const
   std::sort(object.sequence_ids.begin(), object.sequence_ids.end());
   object.sequence_ids.erase(std::unique(object.sequence_ids.begin(), object.sequence_ids.end()),
                             object.sequence_ids.end());
-  object.model = MergeModels(parts, options.models);
+  return object;
+}
+
+void SetObjectModel(PointModel model, ObjectModel& object) {
+  object.model = std::move(model);
   CentroidAndExtent(object.model.points, &object.centroid, &object.size);
+}
+
+ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options) {
+  ObjectModel object = ObjectOfMembers(members);
+  std::vector<const PointModel*> parts;
+  for (const PartialModel* p : members) parts.push_back(&p->model);
+  SetObjectModel(MergeModels(parts, options.models), object);
   return object;
 }
 

@@ -146,6 +146,11 @@ absl::StatusOr<GlobalClustering> ClusterPartialModelsMovingFeatures(std::span<Pa
 // The object of one cluster: ids, sightings and times of `members`, and their models aligned
 // and merged (MergeModels). `members` must hold their points. The id is left 0.
 ObjectModel BuildObjectModel(std::span<const PartialModel* const> members, const GlobalStepOptions& options);
+// BuildObjectModel in parts, for a caller that merges the members' points one at a time
+// (ModelMerger): the object without its model (ids, sightings, times; no point is read), and
+// then its model, which also sets the centroid and size.
+ObjectModel ObjectOfMembers(std::span<const PartialModel* const> members);
+void SetObjectModel(PointModel model, ObjectModel& object);
 // Completes p's descriptor with `features` (from its points), then drops every point, colour
 // and pixel of it and of its model: what is left is what ClusterPartialModels reads.
 void CompactPartialModel(PartialModel& p, const FeatureOptions& features);

@@ -170,44 +170,60 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
   return ModelOf(grid);
 }
 
-PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOptions& options) {
-  if (parts.empty()) return {};
-  size_t reference = 0;
-  for (size_t i = 1; i < parts.size(); ++i) {
-    if (parts[i]->size() > parts[reference]->size()) reference = i;
+struct ModelMerger::State {
+  State(const PointModel& reference, const ModelOptions& options)
+      : options(options), reference(reference), reference_centroid(Centroid(reference.points)),
+        grid(options.voxel_size) {
+    // Partial models of different visits can be far apart (drift, or the object was moved): the
+    // centroid shift brings them together, ICP then needs a wider search.
+    wide = options;
+    wide.icp_max_correspondence = std::max(options.icp_max_correspondence, 0.03f);
+    wide.icp_max_correction = std::max(options.icp_max_correction, 0.1f);
+    // The centroid shift is a rough start; the global step has few models, so ICP may work harder.
+    wide.icp_max_iterations = std::max(options.icp_max_iterations, 20);
+    wide.icp_max_points = std::max(options.icp_max_points, 800);
   }
-  const Eigen::Vector3f reference_centroid = Centroid(parts[reference]->points);
+  ModelOptions options;
+  ModelOptions wide;
+  const PointModel& reference;
+  Eigen::Vector3f reference_centroid;
   // Each aligned part goes straight into the grid: the transient is one part and the cells.
-  VoxelColorGrid grid(options.voxel_size);
-  ModelOptions wide = options;
-  std::optional<Aligner> aligner;
-  // Partial models of different visits can be far apart (drift, or the object was moved): the
-  // centroid shift brings them together, ICP then needs a wider search.
-  wide.icp_max_correspondence = std::max(options.icp_max_correspondence, 0.03f);
-  wide.icp_max_correction = std::max(options.icp_max_correction, 0.1f);
-  // The centroid shift is a rough start; the global step has few models, so ICP may work harder.
-  wide.icp_max_iterations = std::max(options.icp_max_iterations, 20);
-  wide.icp_max_points = std::max(options.icp_max_points, 800);
-  for (size_t i = 0; i < parts.size(); ++i) {
-    const PointModel& part = *parts[i];
-    Eigen::Isometry3f placement = Eigen::Isometry3f::Identity();
-    if (i != reference) {
-      placement.translation() = reference_centroid - Centroid(part.points);
-      std::vector<Eigen::Vector3f> shifted;
-      shifted.reserve(part.size());
-      for (const auto& p : part.points) shifted.push_back(placement * p);
-      if (options.icp_refine) {
-        if (!aligner.has_value()) aligner.emplace(parts[reference]->points, wide);
-        placement = aligner->Refine(shifted) * placement;
-      }
-    }
-    grid.Add(part.points, part.colors, placement);
+  VoxelColorGrid grid;
+  std::optional<Aligner> aligner;  // built on the first part that needs it
+};
+
+ModelMerger::ModelMerger(const PointModel& reference, const ModelOptions& options)
+    : state_(std::make_unique<State>(reference, options)) {}
+
+ModelMerger::~ModelMerger() = default;
+
+void ModelMerger::AddReference() {
+  state_->grid.Add(state_->reference.points, state_->reference.colors, Eigen::Isometry3f::Identity());
+}
+
+void ModelMerger::Add(const PointModel& part) {
+  State& s = *state_;
+  Eigen::Isometry3f placement = Eigen::Isometry3f::Identity();
+  placement.translation() = s.reference_centroid - Centroid(part.points);
+  if (s.options.icp_refine) {
+    std::vector<Eigen::Vector3f> shifted;
+    shifted.reserve(part.size());
+    for (const auto& p : part.points) shifted.push_back(placement * p);
+    if (!s.aligner.has_value()) s.aligner.emplace(s.reference.points, s.wide);
+    placement = s.aligner->Refine(shifted) * placement;
   }
-  PointModel merged = ModelOf(grid);
+  s.grid.Add(part.points, part.colors, placement);
+}
+
+PointModel ModelMerger::Finish() {
+  const ModelOptions& options = state_->options;
+  PointModel merged = ModelOf(state_->grid);
+  state_.reset();  // the grid and the search tree go before the outlier filter's copies come
   if (options.outlier_neighbours <= 0 || merged.size() <= static_cast<size_t>(options.outlier_neighbours)) {
     return merged;
   }
   auto cloud = std::make_shared<CloudXyz>();
+  cloud->reserve(merged.size());
   for (const auto& p : merged.points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
   sor.setInputCloud(cloud);
@@ -223,6 +239,23 @@ PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOpti
     out.colors.push_back(merged.colors[i]);
   }
   return out;
+}
+
+PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOptions& options) {
+  if (parts.empty()) return {};
+  size_t reference = 0;
+  for (size_t i = 1; i < parts.size(); ++i) {
+    if (parts[i]->size() > parts[reference]->size()) reference = i;
+  }
+  ModelMerger merger(*parts[reference], options);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    if (i == reference) {
+      merger.AddReference();
+    } else {
+      merger.Add(*parts[i]);
+    }
+  }
+  return merger.Finish();
 }
 
 void SilencePclConsole() { pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS); }

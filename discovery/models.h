@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -62,6 +63,30 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
 // Aligns `parts` (partial models of one object, possibly from different visits) onto the
 // largest: centroids first, then ICP; merges them on the voxel grid and removes outliers.
 PointModel MergeModels(std::span<const PointModel* const> parts, const ModelOptions& options);
+
+// MergeModels one part at a time, for a caller that reads the parts from storage: it holds the
+// reference, the part being added and the grid, never every part at once. Adding the parts in
+// MergeModels' order, the reference among them where it falls, gives MergeModels' floats.
+class ModelMerger {
+ public:
+  // `reference` is the part the others are aligned onto (MergeModels takes the one with the
+  // most points, the first of equals); it must outlive the merger.
+  ModelMerger(const PointModel& reference, const ModelOptions& options);
+  ~ModelMerger();
+  ModelMerger(const ModelMerger&) = delete;
+  ModelMerger& operator=(const ModelMerger&) = delete;
+
+  // Adds the reference itself, as it stands.
+  void AddReference();
+  // Shifts `part` onto the reference's centroid, refines that with ICP, and adds it.
+  void Add(const PointModel& part);
+  // The merged model with outliers removed. Call once, last.
+  PointModel Finish();
+
+ private:
+  struct State;  // the grid and ICP (PCL stays out of this header)
+  std::unique_ptr<State> state_;
+};
 
 // PCL prints ICP runs that paired too few points as errors on stderr ("Not enough
 // correspondences found"); MergeCandidates and MergeModels handle them (the odometry or centroid

@@ -168,6 +168,38 @@ TEST(MergeModels, OutlierRemovalDropsStrayPoints) {
   for (const auto& p : cleaned.points) EXPECT_LT(p.x(), 0.2f);
 }
 
+TEST(ModelMerger, OnePartAtATimeGivesMergeModelsFloats) {
+  // Three visits of one box, moved and turned a little; the second has the most points.
+  const auto surface = BoxSurface({1, 2, 0.8f}, {0.15f, 0.1f, 0.2f}, 0.003f);
+  std::vector<PointModel> visits(3);
+  for (int v = 0; v < 3; ++v) {
+    const Eigen::Isometry3f moved = Eigen::Translation3f(0.05f * v, -0.03f * v, 0.0f) *
+                                    Eigen::AngleAxisf(0.04f * v, Eigen::Vector3f::UnitZ());
+    for (size_t i = 0; i < surface.size(); ++i) {
+      if (v != 1 && i % 7 == 0) continue;
+      visits[v].points.push_back(moved * surface[i]);
+      visits[v].colors.push_back({static_cast<uint8_t>(40 + 30 * v), static_cast<uint8_t>(i % 200), 90});
+    }
+  }
+  const PointModel* parts[] = {&visits[0], &visits[1], &visits[2]};
+  const PointModel whole = MergeModels(parts, ModelOptions{});
+
+  ModelMerger merger(visits[1], ModelOptions{});
+  merger.Add(visits[0]);
+  merger.AddReference();
+  merger.Add(visits[2]);
+  const PointModel streamed = merger.Finish();
+  EXPECT_EQ(streamed.points, whole.points);
+  EXPECT_EQ(streamed.colors, whole.colors);
+
+  // Another reference gives other floats: the comparison above can fail.
+  ModelMerger other(visits[0], ModelOptions{});
+  other.AddReference();
+  other.Add(visits[1]);
+  other.Add(visits[2]);
+  EXPECT_NE(other.Finish().points, whole.points);
+}
+
 TEST(ModelOptions, ValidateNamesTheFieldAndJsonRoundTrips) {
   ModelOptions o;
   EXPECT_TRUE(o.Validate().ok());
