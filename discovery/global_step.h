@@ -42,10 +42,15 @@ struct GlobalStepOptions {
   // Θglobal. Default kDefaultGlobalExpression.
   std::string expression = kDefaultGlobalExpression;
   // Options of its constraints. Default: app on 10-bin histograms, shape3d on 3 mm FPFH (§VII-A);
-  // static on 2 cm cells with 1 cell of tolerance (odometry drift between visits). In JSON it
-  // is merged into these defaults (RFC 7396: a constraint's fields override, null removes).
+  // static on 2 cm cells with 1 cell of tolerance (odometry drift between visits); size with
+  // sigma 0.22 m instead of the local 0.20, so it keeps longest dimensions up to 0.56 m, not
+  // 0.535: a partial model is a whole object where a candidate may be a part (a monitor's
+  // screen joined to its foot, JoinHoveringParts), and the office's 0.46-0.54 m monitors lay on
+  // the edge (BENCHMARKS.md, session 15). In JSON it is merged into these defaults (RFC 7396:
+  // a constraint's fields override, null removes).
   nlohmann::json constraint_options = {{"app", {{"bins", 10}}},
                                        {"shape3d", {{"voxel_size", 0.003}}},
+                                       {"size", {{"sigma", 0.22}}},
                                        {"static", {{"voxel_size", 0.02}, {"tolerance_voxels", 1}}}};
   // Default: p_min 0.5 with the each-factor rule, so that every conjunct must pass on its own
   // (the running product of five soft factors rejected a quarter of the same-object pairs that

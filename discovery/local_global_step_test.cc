@@ -574,6 +574,27 @@ TEST(GlobalStepOptions, ConstraintOptionsInJsonMergeIntoTheDefaults) {
   EXPECT_FALSE(o.constraint_options.contains("shape3d"));             // null removes
 }
 
+TEST(GlobalStepOptions, SizeKeepsAWholeMonitorButNoCounterFront) {
+  const GlobalStepOptions global;
+  auto size = BoundExpression::Parse("size", ConstraintRegistry::Builtin(), global.constraint_options);
+  ASSERT_TRUE(size.ok());
+  auto local_size = BoundExpression::Parse("size", ConstraintRegistry::Builtin(), nlohmann::json::object());
+  ASSERT_TRUE(local_size.ok());
+  auto model_of_length = [](float longest) {
+    Candidate c;
+    c.features.geometry_computed = true;
+    c.features.num_points = 1000;
+    c.features.extent = Eigen::Vector3f(longest, 0.3f, 0.17f);
+    return c;
+  };
+  const double p_min = global.csg.p_min;
+  // A 0.54 m monitor joined to its foot: dropped under the local prior, kept by the global one.
+  EXPECT_LT(local_size->NodeProbability(model_of_length(0.545f), p_min, nullptr), p_min);
+  EXPECT_GE(size->NodeProbability(model_of_length(0.545f), p_min, nullptr), p_min);
+  // A microwave's whole front, or a piece of a counter, stays out.
+  EXPECT_LT(size->NodeProbability(model_of_length(0.6f), p_min, nullptr), p_min);
+}
+
 TEST(GlobalStepOptions, RefusesAnAppBinCountWithoutACachedHistogram) {
   GlobalStepOptions global;
   global.constraint_options["app"] = {{"bins", 8}};
