@@ -834,6 +834,20 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
     const int k = labels[c];
     width[k] = std::max(width[k], 2.0f * (horizontal(grid.points[c]) - centre[k]).norm());
   }
+  // The inside of an open container is concave: its cells' normals turn toward its middle. (On a
+  // sphere's inside every point p's does, by at least |g - p| / 2r toward any point g inside.)
+  constexpr float kTowardMiddle = 0.1f;   // cosine
+  constexpr float kNearMiddle = 0.01f;    // metres: cells this close to the centroid tell nothing
+  std::vector<int> toward(segments, 0), judged(segments, 0);
+  for (int c = 0; c < n; ++c) {
+    if (labels[c] < 0 || !grid.HasNormal(c)) continue;
+    const int k = labels[c];
+    const Eigen::Vector3f to_middle = (extent[k].sum / extent[k].cells).cast<float>() - grid.points[c];
+    const float distance = to_middle.norm();
+    if (distance < kNearMiddle) continue;
+    ++judged[k];
+    toward[k] += grid.normals[c].dot(to_middle) > kTowardMiddle * distance ? 1 : 0;
+  }
   // Shared edges of each pair (a, b): how many, and on how many b lies beyond a across a jump.
   std::map<std::pair<int, int>, std::pair<int, int>> edges;
   for (int r = 0; r < grid.rows; ++r) {
@@ -854,15 +868,23 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
       }
     }
   }
+  auto concave = [&](int k) { return judged[k] >= 8 && 5 * toward[k] >= 4 * judged[k]; };
   DisjointSets sets(segments);
   for (const auto& [pair, count] : edges) {
     const auto [a, b] = pair;  // b beyond a
     const auto& [shared, beyond] = count;
+    if (shared < 3) continue;
     const Extent& ea = extent[a];
     const Extent& eb = extent[b];
-    if (shared < 3 || 2 * beyond < shared) continue;
-    if (std::abs(ea.high - eb.high) > 0.02f || eb.low < ea.low + 0.015f) continue;
-    if ((centre[b] - centre[a]).norm() > width[a]) continue;
+    // Pieces of one concave surface, cut by colour or at a crease (a bowl's inner floor): they
+    // meet without a jump either way, and each is concave. Flat faces meeting in a corner are not.
+    const bool one_inside = beyond == 0 && edges.at({b, a}).second == 0 && concave(a) && concave(b);
+    // The inside beyond the near rim: it stops short of the support, or it is concave (a bowl
+    // whose outer wall curves away underneath, its inside reaching as low as its foot).
+    const bool inside_beyond_wall = 2 * beyond >= shared && std::abs(ea.high - eb.high) <= 0.02f &&
+                                    (eb.low >= ea.low + 0.015f || concave(b)) &&
+                                    (centre[b] - centre[a]).norm() <= width[a];
+    if (!one_inside && !inside_beyond_wall) continue;
     const int ra = sets.Find(a), rb = sets.Find(b);
     if (ra != rb) sets.Union(ra, rb, 0.0f);
   }

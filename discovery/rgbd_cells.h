@@ -118,13 +118,18 @@ enum class CellKind : uint8_t { kInvalid, kPlane, kFree };
 // further apart than color_split_distance, both large enough for a candidate, both bounded by
 // physical boundaries (missing depth, planes, jumps, concave creases) for at least
 // min_object_separation of their outline, and not meeting at a convex crease. Returns n.
-// Joins the inside of an open container (a pot, a mug) to its outer wall: segmentation cuts
-// them apart at the near rim, where the depth jumps by the container's width. Segment B joins
-// A when B lies beyond A across a depth jump along most of their shared edge, both reach the
-// same height (the rim) within 2 cm, B's lowest cell is at least 1.5 cm above A's (the inside
-// does not reach the support, an object behind A stands on it), and B's horizontal centre lies
-// within A's horizontal extent (twice its largest distance from its centre) from A's. Heights
-// are along `up` (camera frame).
+// Joins the inside of an open container (a pot, a mug, a bowl) to its outer wall: segmentation
+// cuts them apart at the near rim, where the depth jumps by the container's width. Segment B
+// joins A when B lies beyond A across a depth jump along most of their shared edge, both reach
+// the same height (the rim) within 2 cm, B's horizontal centre lies within A's horizontal
+// extent (twice its largest distance from its centre) from A's, and either B's lowest cell is
+// at least 1.5 cm above A's (the inside does not reach the support, an object behind A stands
+// on it) or B is concave: at least 4 in 5 of its cells with a normal (8 at least) turn it
+// toward B's centroid by more than 0.1 of their distance to it, cells within 1 cm of it aside.
+// An object behind is convex or flat; a bowl's outer wall curves away underneath, so its
+// inside reaches lower than the wall seen. Two concave segments that meet without a depth jump
+// are pieces of one inside (a bowl's floor cut from its walls) and join too. Heights are along
+// `up` (camera frame).
 // Relabels in raster order of each segment's first cell and returns the new count.
 int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::vector<int32_t>& labels,
                          int segments);

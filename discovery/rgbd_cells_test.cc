@@ -97,6 +97,61 @@ TEST(JoinContainerInsides, NeedsTheDepthJumpAndAnUp) {
   EXPECT_EQ(JoinContainerInsides(t.grid, Eigen::Vector3f::Zero(), t.labels, 2), 2);
 }
 
+// Gives segment `label`'s cells normals that face the camera and turn toward a point 10 cm in
+// front of the segment's centroid: a concave surface, like the inside of a bowl.
+void MakeConcave(PotScene& s, int32_t label) {
+  Eigen::Vector3f centroid = Eigen::Vector3f::Zero();
+  int cells = 0;
+  for (int i = 0; i < s.grid.size(); ++i) {
+    if (s.labels[i] != label) continue;
+    centroid += s.grid.points[i];
+    ++cells;
+  }
+  const Eigen::Vector3f focus = centroid / static_cast<float>(cells) - Eigen::Vector3f(0, 0, 0.1f);
+  for (int i = 0; i < s.grid.size(); ++i) {
+    if (s.labels[i] == label) s.grid.normals[i] = (focus - s.grid.points[i]).normalized();
+  }
+}
+
+TEST(JoinContainerInsides, JoinsABowlsInsideThatReachesAsLowAsItsWall) {
+  // As low as the table, like something standing behind; but concave, so the inside.
+  PotScene s = Scene(/*far_low=*/-0.30f, /*far_high=*/-0.20f);
+  MakeConcave(s, 0);
+  EXPECT_EQ(JoinContainerInsides(s.grid, kUp, s.labels, 2), 1);
+  // Flat, facing the camera: an object behind stays apart.
+  PotScene flat = Scene(-0.30f, -0.20f);
+  for (int i = 0; i < flat.grid.size(); ++i) {
+    if (flat.labels[i] == 0) flat.grid.normals[i] = {0.0f, 0.0f, -1.0f};
+  }
+  EXPECT_EQ(JoinContainerInsides(flat.grid, kUp, flat.labels, 2), 2);
+}
+
+TEST(JoinContainerInsides, JoinsConcavePiecesOfOneInsideOnly) {
+  // The inside of a sphere of radius 12 cm, 1 m away, cut into two segments (rows 0-2, 3-5).
+  auto inside = [](bool concave_bottom) {
+    PotScene s;
+    s.grid = EmptyGrid(8, 6);
+    s.labels.assign(s.grid.size(), kNoLabel);
+    const Eigen::Vector3f centre(0.0f, 0.0f, 1.0f);
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c < 8; ++c) {
+        const int i = r * 8 + c;
+        const float u = 0.11f * (static_cast<float>(c) - 3.5f), v = 0.11f * (static_cast<float>(r) - 2.5f);
+        const Eigen::Vector3f p = centre + 0.12f * Eigen::Vector3f(u, v, std::sqrt(1.0f - u * u - v * v));
+        s.grid.points[i] = p;
+        s.grid.normals[i] = (centre - p).normalized();
+        s.labels[i] = r < 3 ? 0 : 1;
+        if (!concave_bottom && r >= 3) s.grid.normals[i] = {0.0f, 0.0f, -1.0f};
+      }
+    }
+    return s;
+  };
+  PotScene bowl = inside(true);
+  EXPECT_EQ(JoinContainerInsides(bowl.grid, kUp, bowl.labels, 2), 1);
+  PotScene half = inside(false);
+  EXPECT_EQ(JoinContainerInsides(half.grid, kUp, half.labels, 2), 2);
+}
+
 // An 8 x 4 cell grid: a wall 2 m away (label 0, rows 0-2) above a support plane (row 3), and
 // a box 1 m away in front of the wall (label 1, rows 1-2, columns 3-4) standing on the plane.
 struct BoxBeforeWall {
