@@ -216,7 +216,7 @@ void ModelMerger::Add(const PointModel& part) {
 }
 
 PointModel ModelMerger::Finish() {
-  const ModelOptions& options = state_->options;
+  const ModelOptions options = state_->options;  // a copy: the state goes next
   PointModel merged = ModelOf(state_->grid);
   state_.reset();  // the grid and the search tree go before the outlier filter's copies come
   if (options.outlier_neighbours <= 0 || merged.size() <= static_cast<size_t>(options.outlier_neighbours)) {
