@@ -12,7 +12,6 @@ endif()
 
 option(LROD_BUILD_TESTS "Build the test suites" ON)
 option(LROD_BUILD_BENCH "Build the benchmarks" ON)
-option(LROD_FAULT_POINTS "Compile fault points into the code (test builds only)" ON)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
