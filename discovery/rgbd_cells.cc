@@ -838,11 +838,15 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
   // sphere's inside every point p's does, by at least |g - p| / 2r toward any point g inside.)
   constexpr float kTowardMiddle = 0.1f;   // cosine
   constexpr float kNearMiddle = 0.01f;    // metres: cells this close to the centroid tell nothing
+  std::vector<Eigen::Vector3f> middle(segments, Eigen::Vector3f::Zero());
+  for (int k = 0; k < segments; ++k) {
+    if (extent[k].cells > 0) middle[k] = (extent[k].sum / extent[k].cells).cast<float>();
+  }
   std::vector<int> toward(segments, 0), judged(segments, 0);
   for (int c = 0; c < n; ++c) {
     if (labels[c] < 0 || !grid.HasNormal(c)) continue;
     const int k = labels[c];
-    const Eigen::Vector3f to_middle = (extent[k].sum / extent[k].cells).cast<float>() - grid.points[c];
+    const Eigen::Vector3f to_middle = middle[k] - grid.points[c];
     const float distance = to_middle.norm();
     if (distance < kNearMiddle) continue;
     ++judged[k];
