@@ -4,8 +4,10 @@
 // one object that ended in different objects, each conjunct of Θglobal's edge probability and
 // the gap between their boxes — which constraint kept the revisits apart, and (3) every kept
 // partial model that Θglobal's edge part would join to one dropped by its node part (a part of
-// something too large, or an object beside dropped junk). Rows start with PM, PAIR and
-// NEAR_DROPPED; a summary of the first failing conjunct per pair comes between (2) and (3).
+// something too large, or an object beside dropped junk), and (4) every pair of partial models
+// on different ground-truth objects that Θglobal joined directly, with each conjunct's value
+// (the edges that merged two objects). Rows start with PM, PAIR, NEAR_DROPPED and WRONG_EDGE;
+// a summary of the first failing conjunct per pair comes between (2) and (3).
 //
 //   build/dev/bench/global_diag 'sim:kitchen?minutes=2&seed=1' [CONFIG_JSON] > /tmp/global.tsv
 
@@ -168,6 +170,28 @@ int main(int argc, char** argv) {
       if (edge <= 0.5) continue;
       std::printf("NEAR_DROPPED\t%zu\t%zu\t%u\t%u\t%llu\t%zu\t%.3f\n", d, k, gt[d], gt[k],
                   static_cast<unsigned long long>(object_of_pm.at(pms[k].id)), pms[k].candidate_ids.size(), edge);
+    }
+  }
+
+  // (4) Pairs of one object whose partial models lie mostly on different ground-truth objects,
+  // with the conjuncts that joined them (one such edge merges two objects under components).
+  std::printf("WRONG_EDGE\ta\tb\tgt_a\tgt_b\tobject");
+  for (const auto& c : conjuncts) std::printf("\t%s", c.ToString().c_str());
+  std::printf("\n");
+  for (size_t i = 0; i < pms.size(); ++i) {
+    for (size_t j = i + 1; j < pms.size(); ++j) {
+      if (gt[i] == 0 || gt[j] == 0 || gt[i] == gt[j]) continue;
+      if (!object_of_pm.contains(pms[i].id) || !object_of_pm.contains(pms[j].id) ||
+          object_of_pm.at(pms[i].id) != object_of_pm.at(pms[j].id)) {
+        continue;
+      }
+      double edge = 1.0;
+      for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
+      if (edge <= 0.5) continue;  // joined through others, not directly
+      std::printf("WRONG_EDGE\t%zu\t%zu\t%u\t%u\t%llu", i, j, gt[i], gt[j],
+                  static_cast<unsigned long long>(object_of_pm.at(pms[i].id)));
+      for (const auto& c : conjuncts) std::printf("\t%.3f", c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
+      std::printf("\n");
     }
   }
   return 0;
