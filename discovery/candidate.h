@@ -56,7 +56,8 @@ struct CandidateFeatures {
   std::vector<float> lab_histogram_10;  // 10 bins per channel: the global step
   FpfhSet fpfh_1cm;  // local step
   FpfhSet fpfh_3mm;  // global step
-  // Extent along the principal axes, descending (metres); extent[0] is the longest dimension.
+  // Extent along the sides of the box fitted to the points' surfaces (ComputeGeometry),
+  // descending (metres); extent[0] is the longest dimension.
   Eigen::Vector3f extent = Eigen::Vector3f::Zero();
   ShapeFeatures shape;
   // Eigenvalues l1 >= l2 >= l3 of the world-frame point covariance (m^2); sqrt(l3) is the RMS

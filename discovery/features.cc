@@ -7,6 +7,7 @@
 #include <exception>
 #include <functional>
 #include <limits>
+#include <numbers>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -337,7 +338,7 @@ void Compute(Candidate& c, const FeatureOptions& o, bool only_missing) {
   const std::vector<Eigen::Vector3f>& world = WorldPoints(c, scratch);
   if (want_local_fpfh) f.fpfh_1cm = ComputeFpfh(world, Viewpoint(c), o.local_fpfh);
   if (want_global_fpfh) f.fpfh_3mm = ComputeFpfh(world, Viewpoint(c), o.global_fpfh);
-  if (want_geometry) ComputeGeometry(world, f);
+  if (want_geometry) ComputeGeometry(world, f, o.box_search_points);
   if (want_occupancy) f.occupancy = ComputeOccupancy(world, o.occupancy_voxel_size);
   if (want_trimmed_box) {
     f.trimmed_box_valid = TrimmedBounds(world, o.trimmed_box_fraction, &f.trimmed_lo, &f.trimmed_hi);
@@ -389,10 +390,15 @@ FeatureOptions FeatureOptions::Global() {
   o.geometry = true;
   o.occupancy_voxel_size = 0.0f;
   o.mean_lab = true;
+  o.box_search_points = 2048;
   return o;
 }
 
 absl::Status FeatureOptions::Validate() const {
+  if (box_search_points < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "box_search_points must be >= 0 (0 = the principal axes), got ", box_search_points));
+  }
   if (!(occupancy_voxel_size >= 0.0f) || !std::isfinite(occupancy_voxel_size)) {
     return absl::InvalidArgumentError(absl::StrCat(
         "occupancy_voxel_size must be >= 0 metres (0 = skip), got ", occupancy_voxel_size));
@@ -416,6 +422,7 @@ void to_json(nlohmann::json& j, const FeatureOptions& o) {
        {"fpfh_local", o.fpfh_local},
        {"fpfh_global", o.fpfh_global},
        {"geometry", o.geometry},
+       {"box_search_points", o.box_search_points},
        {"occupancy_voxel_size", o.occupancy_voxel_size},
        {"mean_lab", o.mean_lab},
        {"trimmed_box_fraction", o.trimmed_box_fraction},
@@ -430,6 +437,7 @@ void from_json(const nlohmann::json& j, FeatureOptions& o) {
   o.fpfh_local = j.value("fpfh_local", d.fpfh_local);
   o.fpfh_global = j.value("fpfh_global", d.fpfh_global);
   o.geometry = j.value("geometry", d.geometry);
+  o.box_search_points = j.value("box_search_points", d.box_search_points);
   o.occupancy_voxel_size = j.value("occupancy_voxel_size", d.occupancy_voxel_size);
   o.mean_lab = j.value("mean_lab", d.mean_lab);
   o.trimmed_box_fraction = j.value("trimmed_box_fraction", d.trimmed_box_fraction);
@@ -803,7 +811,83 @@ bool TrimmedBounds(std::span<const Eigen::Vector3f> points, float trim, Eigen::V
   return true;
 }
 
-void ComputeGeometry(std::span<const Eigen::Vector3f> points, CandidateFeatures& features) {
+namespace {
+
+// The principal axes turned, one axis at a time, until the sides of the box around the points
+// lie along their surfaces. PCA's axes fit the spread, not the sides: a box seen across a corner
+// (two faces, an L in plan) spreads most along the diagonal, and its PCA extent is that diagonal
+// (a 0.50 x 0.38 m microwave measured 0.60 m, beyond Θsize's reach). Nor does the box of least
+// area find the sides: around an L, the box along the diagonal has the same area as the one
+// along the faces. The closeness criterion of L-shape fitting does (Zhang et al., "Efficient
+// L-Shape Fitting for Vehicle Detection Using Laser Scanners", IV 2017): the turn whose box has
+// its points nearest its sides, the sum of 1 / max(d, 5 mm) over the points with d the distance
+// to the nearest side. Each axis in turn, the other two are turned by 0, 4, .., 88 degrees,
+// then by 1 degree steps within 2 of the best (the first of equals, so PCA's axes stay where
+// nothing is better: a cylinder); twice over all three axes. Searched on a sample of at most
+// `max_sample` points (every k-th).
+Eigen::Matrix3d BoxAxesAlongTheSurface(std::span<const Eigen::Vector3f> points,
+                                       const Eigen::Vector3d& mean, Eigen::Matrix3d axes,
+                                       size_t max_sample) {
+  constexpr int kCoarseDegrees = 4;
+  constexpr int kRounds = 2;
+  constexpr double kNearSide = 0.005;  // metres
+  if (max_sample == 0) return axes;
+  std::vector<Eigen::Vector3d> sample;
+  const size_t stride = std::max<size_t>(1, points.size() / max_sample);
+  for (size_t i = 0; i < points.size(); i += stride) {
+    if (Finite(points[i])) sample.push_back(points[i].cast<double>() - mean);
+  }
+  if (sample.size() < 3) return axes;
+  std::vector<Eigen::Vector2d> sample_uv(sample.size()), turned(sample.size());
+  // Closeness of the (u, v) coordinates turned by `degrees` to the sides of their rectangle.
+  const auto closeness_at = [&](int degrees) {
+    const double angle = degrees * std::numbers::pi / 180.0;
+    const double c = std::cos(angle), s = std::sin(angle);
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector2d hi = -lo;
+    for (size_t i = 0; i < sample_uv.size(); ++i) {
+      const Eigen::Vector2d& uv = sample_uv[i];
+      turned[i] = {c * uv.x() + s * uv.y(), c * uv.y() - s * uv.x()};
+      lo = lo.cwiseMin(turned[i]);
+      hi = hi.cwiseMax(turned[i]);
+    }
+    double sum = 0.0;
+    for (const Eigen::Vector2d& t : turned) {
+      const double d = std::min({t.x() - lo.x(), hi.x() - t.x(), t.y() - lo.y(), hi.y() - t.y()});
+      sum += 1.0 / std::max(d, kNearSide);
+    }
+    return sum;
+  };
+  for (int round = 0; round < kRounds; ++round) {
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d u = axes.col((k + 1) % 3), v = axes.col((k + 2) % 3);
+      for (size_t i = 0; i < sample.size(); ++i) sample_uv[i] = {sample[i].dot(u), sample[i].dot(v)};
+      int best = 0;
+      double best_closeness = closeness_at(0);
+      const auto try_turn = [&](int degrees) {
+        const double closeness = closeness_at(degrees);
+        if (closeness > best_closeness * (1.0 + 1e-9)) best_closeness = closeness, best = degrees;
+      };
+      for (int degrees = kCoarseDegrees; degrees < 90; degrees += kCoarseDegrees) try_turn(degrees);
+      const int coarse = best;
+      for (int offset = 1; offset <= kCoarseDegrees / 2; ++offset) {
+        try_turn(coarse - offset);
+        try_turn(coarse + offset);
+      }
+      if (best == 0) continue;
+      const double angle = best * std::numbers::pi / 180.0;
+      const double c = std::cos(angle), s = std::sin(angle);
+      axes.col((k + 1) % 3) = c * u + s * v;
+      axes.col((k + 2) % 3) = c * v - s * u;
+    }
+  }
+  return axes;
+}
+
+}  // namespace
+
+void ComputeGeometry(std::span<const Eigen::Vector3f> points, CandidateFeatures& features,
+                     int box_search_points) {
   features.extent.setZero();
   features.shape = ShapeFeatures{};
   features.eigenvalues.setZero();
@@ -851,7 +935,8 @@ void ComputeGeometry(std::span<const Eigen::Vector3f> points, CandidateFeatures&
     features.shape.scatterness = static_cast<float>(l3 / l1);
   }
 
-  const Eigen::Matrix3d axes = solver.eigenvectors();
+  const Eigen::Matrix3d axes = BoxAxesAlongTheSurface(points, mean, solver.eigenvectors(),
+                                               static_cast<size_t>(std::max(0, box_search_points)));
   Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d high = -low;
   for (const auto& p : points) {

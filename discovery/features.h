@@ -59,6 +59,10 @@ struct FeatureOptions {
   bool fpfh_local = true;         // FPFH on 1 cm voxels, Θ3D of Θlocal. Default true.
   bool fpfh_global = false;       // FPFH on 3 mm voxels, Θ3D of Θglobal. Default false.
   bool geometry = true;           // extent, shape features, eigenvalues, centroid. Default true.
+  // Points (every k-th) the search for the box of the extent looks at (ComputeGeometry); 0
+  // measures along the principal axes. Default 256 (a candidate's extent, 18k of them in two
+  // minutes of stream); the global step's 2048 (its partial models, a few hundred).
+  int box_search_points = 256;
   // Voxel size of the Θstatic occupancy grid, metres; 0 skips it. Default 0.02 (2 cm, the
   // default of the static constraint).
   float occupancy_voxel_size = 0.02f;
@@ -159,8 +163,12 @@ size_t CountCommonKeys(std::span<const uint64_t> a, std::span<const uint64_t> b)
 // away on every axis (Chebyshev distance); tolerance 0 is CountCommonKeys. tolerance in [0, 3].
 size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> to, int tolerance);
 
-// PCA of `points`: extent (descending), Lalonde shape features, eigenvalues, centroid,
-// num_points, axis-aligned bounds; geometry_computed = true. Other fields of `features` are left alone.
+// PCA of `points`: Lalonde shape features, eigenvalues, centroid, num_points, axis-aligned
+// bounds; geometry_computed = true. Other fields of `features` are left alone. The extent
+// (descending) is measured along the sides of the box whose sides lie along the points'
+// surfaces, found by turning the principal axes (to a degree, about each axis, on a sample of
+// `box_search_points`; 0 keeps the principal axes): a box seen across a corner spreads most
+// along its diagonal, not its sides.
 //
 // Shape features: [16] (Lalonde et al. 2006) defines its saliencies on the eigenvalues of the
 // covariance matrix themselves (scatter l3, linear l1 - l2, surface l2 - l3), not on their square
@@ -169,7 +177,8 @@ size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> t
 // Consequence: a flat a x b rectangle (a >= b) has linearity 1 - (b/a)^2, so elongation shows
 // only near 1 (aspect 3:1 -> 0.89, 5:1 -> 0.96); Θshape's defaults are set for that.
 // Fewer than 2 distinct points: eigenvalues 0 and all three features 0.
-void ComputeGeometry(std::span<const Eigen::Vector3f> points, CandidateFeatures& features);
+void ComputeGeometry(std::span<const Eigen::Vector3f> points, CandidateFeatures& features,
+                     int box_search_points = FeatureOptions{}.box_search_points);
 
 // Chi-squared distance 0.5 * sum (a-b)^2 / (a+b) over entries with a+b > 0; in [0, 1] for two
 // histograms that each sum to 1. Sizes must match (otherwise 1 is returned).

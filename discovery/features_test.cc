@@ -120,6 +120,33 @@ TEST(ComputeGeometry, EmptyAndSinglePointAreZero) {
   EXPECT_TRUE(f.centroid_world.isApprox(Eigen::Vector3f(1, 2, 3)));
 }
 
+TEST(ComputeGeometry, BoxSeenAcrossACornerMeasuresItsSidesNotItsDiagonal) {
+  // Front (0.50 x 0.30 m) and side (0.38 x 0.30 m) of a box, an L in plan, turned 20 degrees
+  // about the vertical: the points spread most along the footprint's diagonal, and the extent
+  // along the principal axes was 0.60 m. The sides are what a size constraint compares.
+  std::vector<Eigen::Vector3f> points = GridPlane({0, 0, 0}, {0.01f, 0, 0}, {0, 0, 0.01f}, 51, 31);
+  const std::vector<Eigen::Vector3f> side =
+      GridPlane({0.5f, 0.01f, 0}, {0, 0.01f, 0}, {0, 0, 0.01f}, 38, 31);
+  points.insert(points.end(), side.begin(), side.end());
+  const Eigen::Matrix3f yaw = Eigen::AngleAxisf(20.0f * 3.14159265f / 180.0f, Eigen::Vector3f::UnitZ()).matrix();
+  for (auto& p : points) p = yaw * p + Eigen::Vector3f(1.0f, 2.0f, 0.7f);
+  CandidateFeatures f;
+  ComputeGeometry(points, f);
+  EXPECT_NEAR(f.extent[0], 0.50f, 0.005f);
+  EXPECT_NEAR(f.extent[1], 0.38f, 0.005f);
+  EXPECT_NEAR(f.extent[2], 0.30f, 0.005f);
+
+  // No search: the principal axes, and the diagonal (0.62 m here) as the longest side.
+  CandidateFeatures along_pca;
+  ComputeGeometry(points, along_pca, /*box_search_points=*/0);
+  EXPECT_GT(along_pca.extent[0], 0.6f);
+  // A sample of 64 of the 2759 points finds the same sides.
+  CandidateFeatures sampled;
+  ComputeGeometry(points, sampled, /*box_search_points=*/64);
+  EXPECT_NEAR(sampled.extent[0], 0.50f, 0.005f);
+  EXPECT_NEAR(sampled.extent[1], 0.38f, 0.005f);
+}
+
 TEST(ComputeOccupancy, CountsCellsAndFloorsNegatives) {
   // 0.001 and 0.019 share cell 0; -0.001 is in cell -1; 0.021 in cell 1 (2 cm cells).
   const std::vector<Eigen::Vector3f> a = {{0.001f, 0, 0}, {0.019f, 0, 0}, {-0.001f, 0, 0}};
@@ -431,6 +458,9 @@ TEST(FeatureOptions, ValidateNamesTheField) {
   o = FeatureOptions{};
   o.occupancy_voxel_size = -0.5f;
   EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("occupancy_voxel_size"));
+  o = FeatureOptions{};
+  o.box_search_points = -1;
+  EXPECT_THAT(std::string(o.Validate().message()), HasSubstr("box_search_points"));
 }
 
 TEST(FeatureOptions, JsonRoundTripAndPartialOverride) {
@@ -441,6 +471,7 @@ TEST(FeatureOptions, JsonRoundTripAndPartialOverride) {
   EXPECT_EQ(nlohmann::json(back), j);
   EXPECT_FALSE(back.lab_histogram_6);
   EXPECT_FLOAT_EQ(back.global_fpfh.feature_radius, 0.02f);
+  EXPECT_EQ(back.box_search_points, 2048);
 
   const FeatureOptions partial =
       nlohmann::json{{"local_fpfh", {{"feature_radius", 0.04}}}}.get<FeatureOptions>();
