@@ -561,6 +561,8 @@ void VoxelColorGrid::Extract(std::vector<Eigen::Vector3f>& points,
   }
 }
 
+uint64_t OccupancyKey(const Eigen::Vector3f& p, float voxel_size) { return CellKey(p, 1.0f / voxel_size); }
+
 VoxelOccupancy ComputeOccupancy(std::span<const Eigen::Vector3f> points, float voxel_size) {
   VoxelOccupancy occupancy;
   occupancy.voxel_size = voxel_size;

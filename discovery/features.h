@@ -155,6 +155,8 @@ class VoxelColorGrid {
   std::vector<Cell> cells_;  // ascending key
 };
 
+// The key of the cell of `p` on a grid of `voxel_size` metres, as ComputeOccupancy packs it.
+uint64_t OccupancyKey(const Eigen::Vector3f& p, float voxel_size);
 // The occupied cells, as sorted unique keys.
 VoxelOccupancy ComputeOccupancy(std::span<const Eigen::Vector3f> points, float voxel_size);
 // Number of keys present in both (sorted unique) sets.

@@ -119,6 +119,7 @@ absl::Status ModelOptions::Validate() const {
   }
   if (outlier_neighbours < 0) return absl::InvalidArgumentError("models.outlier_neighbours must be >= 0");
   if (!(outlier_stddev > 0.0f)) return absl::InvalidArgumentError("models.outlier_stddev must be > 0");
+  if (min_cell_support < 0) return absl::InvalidArgumentError("models.min_cell_support must be >= 0");
   return absl::OkStatus();
 }
 
@@ -131,7 +132,8 @@ void to_json(nlohmann::json& j, const ModelOptions& o) {
        {"icp_max_correction", o.icp_max_correction},
        {"icp_min_inlier_ratio", o.icp_min_inlier_ratio},
        {"outlier_neighbours", o.outlier_neighbours},
-       {"outlier_stddev", o.outlier_stddev}};
+       {"outlier_stddev", o.outlier_stddev},
+       {"min_cell_support", o.min_cell_support}};
 }
 
 void from_json(const nlohmann::json& j, ModelOptions& o) {
@@ -144,6 +146,7 @@ void from_json(const nlohmann::json& j, ModelOptions& o) {
   o.icp_min_inlier_ratio = j.value("icp_min_inlier_ratio", o.icp_min_inlier_ratio);
   o.outlier_neighbours = j.value("outlier_neighbours", o.outlier_neighbours);
   o.outlier_stddev = j.value("outlier_stddev", o.outlier_stddev);
+  o.min_cell_support = j.value("min_cell_support", o.min_cell_support);
 }
 
 PointModel MergeCandidates(std::span<const Candidate* const> members, const ModelOptions& options) {
@@ -160,12 +163,50 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
   const std::vector<Eigen::Vector3f>& reference_world = WorldPoints(*members[reference], reference_scratch);
   std::optional<Aligner> aligner;
   if (options.icp_refine && members.size() > 1) aligner.emplace(reference_world, options);
+  // Cells (2 cm, where the odometry is within a cell) that enough members occupy.
+  constexpr float kSupportCell = 0.02f;
+  const bool filter = options.min_cell_support > 1 &&
+                      members.size() > static_cast<size_t>(options.min_cell_support);
+  std::vector<uint64_t> supported;
+  if (filter) {
+    std::vector<uint64_t> all;
+    for (size_t i = 0; i < members.size(); ++i) {
+      const VoxelOccupancy& cached = members[i]->features.occupancy;
+      const bool usable = std::abs(cached.voxel_size - kSupportCell) <= 1e-6f;
+      VoxelOccupancy computed;
+      if (!usable) {
+        computed = ComputeOccupancy(i == reference ? reference_world : WorldPoints(*members[i], scratch), kSupportCell);
+      }
+      const std::vector<uint64_t>& keys = usable ? cached.keys : computed.keys;
+      all.insert(all.end(), keys.begin(), keys.end());
+    }
+    std::sort(all.begin(), all.end());
+    for (size_t i = 0; i < all.size();) {
+      size_t j = i;
+      while (j < all.size() && all[j] == all[i]) ++j;
+      if (j - i >= static_cast<size_t>(options.min_cell_support)) supported.push_back(all[i]);
+      i = j;
+    }
+  }
+  std::vector<Eigen::Vector3f> kept_points;
+  std::vector<std::array<uint8_t, 3>> kept_colors;
   for (size_t i = 0; i < members.size(); ++i) {
     const Candidate& c = *members[i];
     const std::vector<Eigen::Vector3f>& world = i == reference ? reference_world : WorldPoints(c, scratch);
     Eigen::Isometry3f correction = Eigen::Isometry3f::Identity();
     if (aligner.has_value() && i != reference) correction = aligner->Refine(world);
-    grid.Add(world, c.colors, correction);
+    if (!filter) {
+      grid.Add(world, c.colors, correction);
+      continue;
+    }
+    kept_points.clear();
+    kept_colors.clear();
+    for (size_t k = 0; k < world.size(); ++k) {
+      if (!std::binary_search(supported.begin(), supported.end(), OccupancyKey(world[k], kSupportCell))) continue;
+      kept_points.push_back(world[k]);
+      kept_colors.push_back(k < c.colors.size() ? c.colors[k] : std::array<uint8_t, 3>{128, 128, 128});
+    }
+    grid.Add(kept_points, kept_colors, correction);
   }
   return ModelOf(grid);
 }

@@ -41,6 +41,11 @@ struct ModelOptions {
   // Defaults 12 and 2.0; 0 neighbours disables it.
   int outlier_neighbours = 12;
   float outlier_stddev = 2.0f;
+  // A partial model keeps a member's points only in the 2 cm cells that at least this many of
+  // its members occupy, once it has more members than that: what one or two impure candidates
+  // alone bring (a piece of the wall behind) stays out. Default 3 (BENCHMARKS.md, session 16);
+  // 0 or 1 keeps every point. Object models (MergeModels) are not filtered.
+  int min_cell_support = 3;
 
   absl::Status Validate() const;
 };

@@ -63,6 +63,37 @@ TEST(MergeCandidates, VoxelGridBoundsTheDensityAndAveragesColour) {
   for (const auto& c : m.colors) EXPECT_NEAR(c[0], 150, 1);
 }
 
+TEST(MergeCandidates, KeepsOnlyCellsThatEnoughMembersOccupy) {
+  // Four views of a box; one also holds a patch of the wall 10 cm behind it (an impure
+  // candidate). With min_cell_support 3 the patch stays out; with 0, or with only three
+  // members (no more than the support asked for), it stays in.
+  const auto surface = BoxSurface({0, 0, 1}, {0.1f, 0.06f, 0.08f}, 0.003f);
+  std::vector<Eigen::Vector3f> polluted = surface;
+  for (float x = -0.05f; x <= 0.05f; x += 0.003f) {
+    for (float z = 0.96f; z <= 1.04f; z += 0.003f) polluted.emplace_back(x, 0.13f, z);
+  }
+  std::vector<Candidate> views;
+  for (uint32_t seed = 1; seed <= 3; ++seed) {
+    views.push_back(MakeCandidate(BoxSurface({0, 0, 1}, {0.1f, 0.06f, 0.08f}, 0.003f, seed), {90, 90, 90}));
+  }
+  views.push_back(MakeCandidate(polluted, {90, 90, 90}));
+  const auto behind = [](const PointModel& m) {
+    return std::count_if(m.points.begin(), m.points.end(), [](const auto& p) { return p.y() > 0.1f; });
+  };
+  ModelOptions options;
+  options.icp_refine = false;
+  options.min_cell_support = 3;
+  const Candidate* four[] = {&views[0], &views[1], &views[2], &views[3]};
+  const PointModel filtered = MergeCandidates(four, options);
+  EXPECT_EQ(behind(filtered), 0);
+  EXPECT_GT(filtered.size(), 1000u);  // the box is kept
+  options.min_cell_support = 0;
+  EXPECT_GT(behind(MergeCandidates(four, options)), 500);
+  options.min_cell_support = 3;
+  const Candidate* three[] = {&views[0], &views[1], &views[3]};
+  EXPECT_GT(behind(MergeCandidates(three, options)), 500);
+}
+
 TEST(MergeCandidates, IcpCorrectsASmallOdometryError) {
   // The box is off the 3 mm grid: a face on a cell boundary would split between two cells by
   // rounding alone (z = 1.05 is one).
@@ -205,11 +236,16 @@ TEST(ModelOptions, ValidateNamesTheFieldAndJsonRoundTrips) {
   EXPECT_TRUE(o.Validate().ok());
   o.voxel_size = 0;
   EXPECT_EQ(o.Validate().message(), "models.voxel_size must be > 0, got 0");
+  o = ModelOptions{};
+  o.min_cell_support = -1;
+  EXPECT_EQ(o.Validate().message(), "models.min_cell_support must be >= 0");
   ModelOptions p;
   p.icp_max_points = 777;
   p.icp_refine = false;
+  p.min_cell_support = 5;
   const ModelOptions back = nlohmann::json(p).get<ModelOptions>();
   EXPECT_EQ(back.icp_max_points, 777);
+  EXPECT_EQ(back.min_cell_support, 5);
   EXPECT_FALSE(back.icp_refine);
 }
 
