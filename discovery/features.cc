@@ -973,6 +973,14 @@ const CandidateFeatures& GeometryOf(const Candidate& c, CandidateFeatures& scrat
   return scratch;
 }
 
+const VoxelOccupancy& OccupancyOf(const Candidate& c, float voxel_size, VoxelOccupancy& scratch) {
+  const VoxelOccupancy& cached = c.features.occupancy;
+  if (cached.voxel_size != 0.0f && SameVoxelSize(cached.voxel_size, voxel_size)) return cached;
+  std::vector<Eigen::Vector3f> points;
+  scratch = ComputeOccupancy(WorldPoints(c, points), voxel_size);
+  return scratch;
+}
+
 const std::vector<float>* CachedLabHistogram(const CandidateFeatures& f, int bins) {
   if (bins == 6 && !f.lab_histogram_6.empty()) return &f.lab_histogram_6;
   if (bins == 10 && !f.lab_histogram_10.empty()) return &f.lab_histogram_10;

@@ -189,6 +189,8 @@ double ChiSquaredDistance(std::span<const float> a, std::span<const float> b);
 // c.features when its geometry is computed; otherwise ComputeGeometry of c's world points into
 // `scratch` (the constraints' slow path: the candidate is never modified).
 const CandidateFeatures& GeometryOf(const Candidate& c, CandidateFeatures& scratch);
+// The cached occupancy grid when it has this voxel size, else one computed into `scratch`.
+const VoxelOccupancy& OccupancyOf(const Candidate& c, float voxel_size, VoxelOccupancy& scratch);
 
 // Pointers to the cached descriptors for a bin count / voxel size, or nullptr when absent.
 const std::vector<float>* CachedLabHistogram(const CandidateFeatures& f, int bins);

@@ -170,14 +170,9 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
   std::vector<uint64_t> supported;
   if (filter) {
     std::vector<uint64_t> all;
-    for (size_t i = 0; i < members.size(); ++i) {
-      const VoxelOccupancy& cached = members[i]->features.occupancy;
-      const bool usable = std::abs(cached.voxel_size - kSupportCell) <= 1e-6f;
-      VoxelOccupancy computed;
-      if (!usable) {
-        computed = ComputeOccupancy(i == reference ? reference_world : WorldPoints(*members[i], scratch), kSupportCell);
-      }
-      const std::vector<uint64_t>& keys = usable ? cached.keys : computed.keys;
+    VoxelOccupancy scratch_cells;
+    for (const Candidate* member : members) {
+      const std::vector<uint64_t>& keys = OccupancyOf(*member, kSupportCell, scratch_cells).keys;
       all.insert(all.end(), keys.begin(), keys.end());
     }
     std::sort(all.begin(), all.end());
@@ -204,7 +199,8 @@ PointModel MergeCandidates(std::span<const Candidate* const> members, const Mode
     for (size_t k = 0; k < world.size(); ++k) {
       if (!std::binary_search(supported.begin(), supported.end(), OccupancyKey(world[k], kSupportCell))) continue;
       kept_points.push_back(world[k]);
-      kept_colors.push_back(k < c.colors.size() ? c.colors[k] : std::array<uint8_t, 3>{128, 128, 128});
+      // Points past the colours stay past them: the grid greys those, as unfiltered.
+      if (k < c.colors.size()) kept_colors.push_back(c.colors[k]);
     }
     grid.Add(kept_points, kept_colors, correction);
   }

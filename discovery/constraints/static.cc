@@ -8,21 +8,6 @@
 #include "discovery/features.h"
 
 namespace lrod::discovery {
-namespace {
-
-// The cached grid when it has this voxel size, else one computed into `scratch`.
-const VoxelOccupancy& OccupancyOf(const Candidate& c, float voxel_size, VoxelOccupancy& scratch) {
-  const VoxelOccupancy& cached = c.features.occupancy;
-  if (cached.voxel_size != 0.0f &&
-      std::abs(cached.voxel_size - voxel_size) <= 1e-6f * std::max(cached.voxel_size, voxel_size)) {
-    return cached;
-  }
-  std::vector<Eigen::Vector3f> points;
-  scratch = ComputeOccupancy(WorldPoints(c, points), voxel_size);
-  return scratch;
-}
-
-}  // namespace
 
 absl::Status StaticConstraint::Options::Validate() const {
   if (!(voxel_size > 0.0f && voxel_size <= 1.0f)) {
