@@ -577,7 +577,9 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   // A smooth region can bend round a concave crease, through the blended normals along it (a
   // counter top into the wall behind): no plane fits it, and the band below may keep both
   // sides and then lose both. Such a bent region is tried instead from the cells that share its
-  // most common up-facing normal: the horizontal supports are what the candidates need.
+  // most common up-facing normal: the horizontal supports are what the candidates need. One
+  // with no up-facing cells (a shelf's back bending into its sides) is tried from its most
+  // common normal of any direction.
   std::vector<uint8_t> in_seed(n, 0);
   // Tries one region: from its plane, or when bent from its dominant up-facing normal.
   // Returns what is left of a bent region for another try.
@@ -599,6 +601,11 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     std::vector<int> seed;
     if (bent) {
       seed = DominantNormalCells(grid, region, up_guess, cos_up_guess, cos_seed);
+      // No floor or table in it: the walls of a corner (a shelf's back and sides) are
+      // supports too, so try its most common normal of any direction.
+      if (static_cast<int>(seed.size()) < options.min_plane_cells) {
+        seed = DominantNormalCells(grid, region, up_guess, -2.0f, cos_seed);
+      }
       if (static_cast<int>(seed.size()) < options.min_plane_cells) return std::vector<int>{};
       fit = FitPlane(grid, seed);
     }

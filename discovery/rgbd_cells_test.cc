@@ -257,6 +257,51 @@ CellGrid CylinderInside(float radius, float column_angle) {
                      });
 }
 
+// The inside corner of a shelf seen from the front, with no board in view: its back (1 m
+// away, 60 columns) bends round a 9.7 cm radius (20 columns of 4.5°) into a side panel coming
+// towards the camera (20 columns). Cells lie 7.6 mm apart, as 4-pixel cells at 1 m do.
+CellGrid ShelfCorner() {
+  constexpr float kSpacing = 0.0076f;
+  constexpr float kRadius = 0.097f;
+  constexpr float kTurn = 0.0785f;  // radians per bend column
+  CellGrid g = EmptyGrid(100, 80);
+  for (int r = 0; r < g.rows; ++r) {
+    for (int c = 0; c < g.cols; ++c) {
+      const int i = r * g.cols + c;
+      Eigen::Vector3f p;
+      float phi = 0.0f;
+      if (c < 60) {  // the back, up to x = 0
+        p = {kSpacing * static_cast<float>(c - 60), 0.0f, 1.0f};
+      } else if (c < 80) {  // the bend about the axis at (0, z = 1 - r)
+        phi = kTurn * static_cast<float>(c - 59);
+        p = {kRadius * std::sin(phi), 0.0f, 1.0f - kRadius + kRadius * std::cos(phi)};
+      } else {  // the side panel at x = r
+        phi = 0.5f * static_cast<float>(M_PI);
+        p = {kRadius, 0.0f, 1.0f - kRadius - kSpacing * static_cast<float>(c - 79)};
+      }
+      p.y() = kSpacing * static_cast<float>(r - 40);
+      g.points[i] = p;
+      g.normals[i] = Eigen::Vector3f(-std::sin(phi), 0.0f, -std::cos(phi));
+    }
+  }
+  return g;
+}
+
+// The normals blend round the corner, so the back and the side grow one smooth region that
+// no plane fits, and it has no up-facing cells to start from (no floor, no board). The back
+// is still a vertical support, found from the region's most common normal.
+TEST(DetectSupportPlanes, FindsTheBackOfACornerWithNoFloorInView) {
+  const std::vector<DetectedPlane> planes =
+      DetectSupportPlanes(ShelfCorner(), PlaneSearchOptions{}, Eigen::Vector3f::Zero());
+  // Largest first: the back, then (from what is left of the region) the side.
+  ASSERT_FALSE(planes.empty());
+  const SupportPlane& back = planes[0].plane;
+  EXPECT_TRUE(back.vertical);
+  EXPECT_GT(back.normal.dot(Eigen::Vector3f(0.0f, 0.0f, -1.0f)), 0.999f);
+  EXPECT_NEAR(back.HeightOf({-0.2f, 0.1f, 1.0f}), 0.0f, 1e-3f);
+  EXPECT_GE(back.inliers, 60u * 80u);
+}
+
 TEST(SegmentCells, TheInsideOfABowlIsOneSegment) {
   // Radius 8 cm, 1.2 cm of arc per column (8.6°): across the three columns a concave edge
   // compares, the normals turn by 26°, more than concave_angle_deg.
