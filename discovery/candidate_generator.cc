@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <initializer_list>
+#include <limits>
 
 #include <opencv2/core.hpp>
 
@@ -246,6 +247,8 @@ absl::Status PlaneCandidateGenerator::Options::Validate() const {
   LROD_RETURN_IF_ERROR(planes.Validate());
   LROD_RETURN_IF_ERROR(InRange(max_height, 1e-3, 100.0, "max_height"));
   LROD_RETURN_IF_ERROR(InRange(max_height_vertical, 1e-3, 100.0, "max_height_vertical"));
+  LROD_RETURN_IF_ERROR(InRange(min_cut_edges, 0, 1e6, "min_cut_edges"));
+  LROD_RETURN_IF_ERROR(InRange(min_cut_rise, 0.0, 100.0, "min_cut_rise"));
   return absl::OkStatus();
 }
 
@@ -254,17 +257,23 @@ void to_json(nlohmann::json& j, const PlaneCandidateGenerator::Options& o) {
        {"planes", o.planes},
        {"max_height", o.max_height},
        {"max_height_vertical", o.max_height_vertical},
-       {"join_container_insides", o.join_container_insides}};
+       {"join_container_insides", o.join_container_insides},
+       {"min_cut_edges", o.min_cut_edges},
+       {"min_cut_rise", o.min_cut_rise}};
 }
 
 void from_json(const nlohmann::json& j, PlaneCandidateGenerator::Options& o) {
-  RejectUnknownKeys(j, {"segmentation", "planes", "max_height", "max_height_vertical", "join_container_insides"},
+  RejectUnknownKeys(j,
+                    {"segmentation", "planes", "max_height", "max_height_vertical",
+                     "join_container_insides", "min_cut_edges", "min_cut_rise"},
                     "planes generator options");
   if (j.contains("segmentation")) from_json(j.at("segmentation"), o.segmentation);
   if (j.contains("planes")) from_json(j.at("planes"), o.planes);
   o.max_height = j.value("max_height", o.max_height);
   o.max_height_vertical = j.value("max_height_vertical", o.max_height_vertical);
   o.join_container_insides = j.value("join_container_insides", o.join_container_insides);
+  o.min_cut_edges = j.value("min_cut_edges", o.min_cut_edges);
+  o.min_cut_rise = j.value("min_cut_rise", o.min_cut_rise);
 }
 
 absl::StatusOr<std::unique_ptr<CandidateGenerator>> PlaneCandidateGenerator::Create(
@@ -293,7 +302,8 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
                                  static_cast<float>(search.inlier_distance));
 
     // Each cell: on a plane, between a plane and max_height above it (inside a horizontal
-    // plane's hull; max_height_vertical in front of a vertical one), or neither.
+    // plane's hull; max_height_vertical in front of a vertical one), or neither; and whether it
+    // lies beyond the height limit over a horizontal plane's hull (`rise`: by how much).
     const int n = grid.size();
     const float tol_abs = static_cast<float>(search.inlier_distance);
     const float tol_m2 = static_cast<float>(search.inlier_distance_per_m2);
@@ -302,17 +312,22 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
     const float max_height_vertical = static_cast<float>(options_.max_height_vertical);
     std::vector<internal::CellKind> kind(n, internal::CellKind::kInvalid);
     std::vector<uint8_t> mask(n, 0);
+    std::vector<float> rise(n, 0.0f);
+    std::vector<int> plane_of(n, -1);
     for (int c = 0; c < n; ++c) {
       if (!grid.Valid(c)) continue;
       const Eigen::Vector3f& p = grid.points[c];
       const float tolerance = internal::PlaneTolerance(tol_abs, tol_m2, p.z());
       bool on_plane = false;
       bool above = false;
-      for (const internal::DetectedPlane& plane : planes) {
+      float beyond_limit = std::numeric_limits<float>::infinity();  // least, over the hulls
+      for (size_t k = 0; k < planes.size(); ++k) {
+        const internal::DetectedPlane& plane = planes[k];
         const float h = plane.plane.HeightOf(p);
         if (std::abs(h) < tolerance) {
           if (plane.plane.vertical || plane.InsideHull(p, margin)) {
             on_plane = true;
+            plane_of[c] = static_cast<int>(k);
             break;
           }
         } else if (h > 0.0f && h <= (plane.plane.vertical ? max_height_vertical : max_height) && !above) {
@@ -321,10 +336,14 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
           } else {
             above = plane.InsideHull(p, margin);
           }
+        } else if (h > max_height && h - max_height < beyond_limit && !plane.plane.vertical &&
+                   plane.InsideHull(p, margin)) {
+          beyond_limit = h - max_height;
         }
       }
       kind[c] = on_plane ? internal::CellKind::kPlane : internal::CellKind::kFree;
       mask[c] = above && !on_plane;
+      if (!above && !on_plane && std::isfinite(beyond_limit)) rise[c] = beyond_limit;
     }
     std::vector<int32_t> labels;
     int segments = internal::SegmentCells(grid, mask, kind, seg, labels);
@@ -336,6 +355,10 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
         break;
       }
     }
+    segments = internal::DropSegmentsRunningIntoStructure(
+        grid, rise, plane_of, planes, tol_abs, tol_m2, options_.min_cut_edges,
+        static_cast<float>(options_.min_cut_rise),
+        static_cast<float>(std::cos(seg.concave_angle_deg * kDegToRad)), labels, segments);
     std::vector<SupportPlane> supports;
     supports.reserve(planes.size());
     for (const internal::DetectedPlane& plane : planes) supports.push_back(plane.plane);

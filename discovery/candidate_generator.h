@@ -211,6 +211,16 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth
     // jump at the near rim cuts apart (internal::JoinContainerInsides). Default true.
     bool join_container_insides = true;
+    // Drop a segment whose surface runs on, without a depth jump or a concave crease, into
+    // structure higher than itself: into cells beyond max_height over a horizontal support
+    // whose surface rises at least min_cut_rise further (the foot of something taller than any
+    // object: a wall beside a door, a bookcase's side, a chair's back, a person), or up into a
+    // horizontal support above it (a shelf's side panel under the board above). At least
+    // min_cut_edges cell edges must cross. Defaults 3 (one or two can be noise), >= 0, 0 keeps
+    // every segment; and 0.1 m (the top of a box whose own shelf went unseen, which reaches a
+    // few centimetres beyond the limit of the shelf below, stays), >= 0.
+    int min_cut_edges = 3;
+    double min_cut_rise = 0.1;
     absl::Status Validate() const;
   };
   static absl::StatusOr<std::unique_ptr<CandidateGenerator>> Create(const Options& options);

@@ -436,6 +436,72 @@ TEST(PlaneCandidateGenerator, WhatLeavesAWallSidewaysIsNoObjectOnIt) {
   }
 }
 
+// The candidates of `scene` with the given generator options, and the objects they are on.
+std::vector<Candidate> CandidatesOf(const RenderedScene& scene, const nlohmann::json& options) {
+  auto generator = MakeGenerator("planes", options);
+  if (generator == nullptr) return {};
+  auto candidates = generator->Generate(scene.frame, scene.intrinsics, {5, 2, true});
+  EXPECT_TRUE(candidates.ok()) << candidates.status();
+  return candidates.ok() ? std::move(*candidates) : std::vector<Candidate>{};
+}
+
+bool HasCandidateOn(const std::vector<Candidate>& candidates, const RenderedScene& scene,
+                    uint16_t id) {
+  return std::any_of(candidates.begin(), candidates.end(),
+                     [&](const Candidate& c) { return Majority(c, scene.truth).first == id; });
+}
+
+// A post 0.8 m tall stands on the table beside the boxes: the height limit cuts it at 0.5 m,
+// and what is left below is the foot of something taller than any object, not an object.
+TEST(PlaneCandidateGenerator, WhatRunsOnAboveTheHeightLimitIsNoCandidate) {
+  const std::vector<Box> post = {
+      {{-0.45, 0.3, kTableHeight}, {-0.33, 0.36, kTableHeight + 0.8}, kKeyboard, {90, 90, 90}}};
+  const RenderedScene scene = RenderTabletop(true, {0.0, -0.6, 1.55}, {0.0, 0.35, kTableHeight + 0.1},
+                                             0.0, post);
+  ASSERT_GT(PixelsOf(scene.truth, kKeyboard), 3000);
+  const std::vector<Candidate> kept = CandidatesOf(scene, nullptr);
+  EXPECT_FALSE(HasCandidateOn(kept, scene, kKeyboard));
+  const std::set<uint16_t> found = ObjectsOfPureCandidates(kept, scene.truth);
+  EXPECT_EQ(found, (std::set<uint16_t>{kRedBox, kBlueBox, kBall}));
+  nlohmann::json keep_all;
+  keep_all["min_cut_edges"] = 0;
+  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, keep_all), scene, kKeyboard));
+}
+
+// A box 0.56 m tall on the table reaches 6 cm beyond the height limit: as high as a box on a
+// shelf whose board went unseen reaches over the shelf below. Its top is no wall going on, so
+// the part below the limit stays a candidate.
+TEST(PlaneCandidateGenerator, ABoxReachingJustBeyondTheLimitStays) {
+  const std::vector<Box> tall_box = {
+      {{-0.45, 0.3, kTableHeight}, {-0.3, 0.4, kTableHeight + 0.56}, kKeyboard, {90, 90, 90}}};
+  const RenderedScene scene = RenderTabletop(true, {0.0, -0.6, 1.55}, {0.0, 0.35, kTableHeight + 0.1},
+                                             0.0, tall_box);
+  ASSERT_GT(PixelsOf(scene.truth, kKeyboard), 3000);
+  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, nullptr), scene, kKeyboard));
+  nlohmann::json any_rise;
+  any_rise["min_cut_rise"] = 0.0;
+  EXPECT_FALSE(HasCandidateOn(CandidatesOf(scene, any_rise), scene, kKeyboard));
+}
+
+// A shelf board 0.3 m above the table rests on a panel standing on the table. The panel meets
+// the board above it without a gap: furniture, not something standing on the table.
+TEST(PlaneCandidateGenerator, APanelUnderTheShelfAboveIsNoCandidate) {
+  const std::vector<Box> shelf = {
+      {{-0.8, 0.5, kTableHeight + 0.30}, {0.1, 1.0, kTableHeight + 0.32}, kMonitor, {150, 120, 90}},
+      {{-0.3, 0.5, kTableHeight}, {-0.28, 1.0, kTableHeight + 0.30}, kKeyboard, {90, 90, 90}}};
+  const RenderedScene scene = RenderTabletop(true, {0.35, -0.5, 1.45}, {-0.1, 0.6, kTableHeight},
+                                             0.0, shelf);
+  ASSERT_GT(PixelsOf(scene.truth, kKeyboard), 2000);
+  const std::vector<Candidate> kept = CandidatesOf(scene, nullptr);
+  EXPECT_FALSE(HasCandidateOn(kept, scene, kKeyboard));
+  const std::set<uint16_t> found = ObjectsOfPureCandidates(kept, scene.truth);
+  EXPECT_TRUE(found.contains(kRedBox));
+  EXPECT_TRUE(found.contains(kBall));
+  nlohmann::json keep_all;
+  keep_all["min_cut_edges"] = 0;
+  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, keep_all), scene, kKeyboard));
+}
+
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {
   const RenderedScene& scene = Tabletop();
   auto generator = MakeGenerator("planes");
@@ -816,6 +882,8 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   options.planes.camera_up_hint = {0.0, -0.8, -0.6};
   options.planes.grazing_angle_deg = 7.5;
   options.join_container_insides = false;
+  options.min_cut_edges = 7;
+  options.min_cut_rise = 0.25;
   const nlohmann::json j = options;
   const PlaneCandidateGenerator::Options back = j.get<PlaneCandidateGenerator::Options>();
   EXPECT_EQ(nlohmann::json(back), j);
@@ -827,6 +895,8 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   EXPECT_EQ(back.planes.min_support_spacing, 0.07);
   EXPECT_EQ(back.max_height_vertical, 0.12);
   EXPECT_FALSE(back.join_container_insides);
+  EXPECT_EQ(back.min_cut_edges, 7);
+  EXPECT_EQ(back.min_cut_rise, 0.25);
   EXPECT_TRUE(back.Validate().ok());
 
   // Defaults: world_up unknown, written as null, read back as unknown.
@@ -866,6 +936,12 @@ TEST(CandidateGeneratorOptions, ValidateNamesTheField) {
   PlaneCandidateGenerator::Options g;
   g.max_height_vertical = 0.0;
   EXPECT_THAT(std::string(g.Validate().message()), HasSubstr("max_height_vertical"));
+  g = {};
+  g.min_cut_edges = -1;
+  EXPECT_THAT(std::string(g.Validate().message()), HasSubstr("min_cut_edges"));
+  g = {};
+  g.min_cut_rise = -0.1;
+  EXPECT_THAT(std::string(g.Validate().message()), HasSubstr("min_cut_rise"));
   EXPECT_TRUE(PlaneCandidateGenerator::Options{}.Validate().ok());
   EXPECT_TRUE(SegmentationOptions{}.Validate().ok());
   EXPECT_TRUE(PlaneSearchOptions{}.Validate().ok());

@@ -911,6 +911,69 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
   return count;
 }
 
+int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<float>& rise,
+                                     const std::vector<int>& plane_of,
+                                     const std::vector<DetectedPlane>& planes, float tol_abs,
+                                     float tol_m2, int min_edges, float min_rise,
+                                     float cos_concave, std::vector<int32_t>& labels,
+                                     int segments) {
+  if (min_edges <= 0 || segments == 0) return segments;
+  const int n = grid.size();
+  auto joined = [&](int a, int b) {
+    return grid.Continuous(a, b) && !IsConcaveEdge(grid, a, b, cos_concave);
+  };
+  // The surfaces beyond the limit, and how high each rises.
+  DisjointSets beyond(n);
+  for (int r = 0; r < grid.rows; ++r) {
+    for (int col = 0; col < grid.cols; ++col) {
+      const int i = r * grid.cols + col;
+      if (rise[i] <= 0.0f) continue;
+      for (int j : {col + 1 < grid.cols ? i + 1 : -1, r + 1 < grid.rows ? i + grid.cols : -1}) {
+        if (j < 0 || rise[j] <= 0.0f || !joined(i, j)) continue;
+        const int a = beyond.Find(i), b = beyond.Find(j);
+        if (a != b) beyond.Union(a, b, 0.0f);
+      }
+    }
+  }
+  std::vector<float> highest(n, 0.0f);
+  for (int c = 0; c < n; ++c) {
+    if (rise[c] > 0.0f) highest[beyond.Find(c)] = std::max(highest[beyond.Find(c)], rise[c]);
+  }
+  std::vector<int> crossings(segments, 0);
+  // Whether `other` is higher structure for the segment cell `cell`.
+  auto higher = [&](int cell, int other) {
+    if (labels[cell] < 0 || labels[other] >= 0) return false;
+    if (rise[other] > 0.0f) return highest[beyond.Find(other)] >= min_rise;
+    const int k = plane_of[other];
+    if (k < 0 || planes[k].plane.vertical) return false;
+    const Eigen::Vector3f& p = grid.points[cell];
+    return planes[k].plane.HeightOf(p) < -PlaneTolerance(tol_abs, tol_m2, p.z());
+  };
+  for (int r = 0; r < grid.rows; ++r) {
+    for (int col = 0; col < grid.cols; ++col) {
+      const int i = r * grid.cols + col;
+      for (int j : {col + 1 < grid.cols ? i + 1 : -1, r + 1 < grid.rows ? i + grid.cols : -1}) {
+        if (j < 0) continue;
+        const int in = higher(i, j) ? i : (higher(j, i) ? j : -1);
+        if (in < 0) continue;
+        if (joined(in, in == i ? j : i)) ++crossings[labels[in]];
+      }
+    }
+  }
+  std::vector<int32_t> renamed(segments, kNoLabel);
+  int count = 0;
+  for (int32_t& label : labels) {
+    if (label < 0) continue;
+    if (crossings[label] >= min_edges) {
+      label = kNoLabel;
+      continue;
+    }
+    if (renamed[label] == kNoLabel) renamed[label] = count++;
+    label = renamed[label];
+  }
+  return count;
+}
+
 int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
                  const std::vector<CellKind>& cell_kind, const SegmentationOptions& options,
                  std::vector<int32_t>& labels) {

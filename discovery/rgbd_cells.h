@@ -134,6 +134,25 @@ enum class CellKind : uint8_t { kInvalid, kPlane, kFree };
 int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::vector<int32_t>& labels,
                          int segments);
 
+// Drops the segments that run on into structure higher than themselves: at least `min_edges`
+// neighbouring pairs, depth-continuous and not across a concave crease (cos_concave as
+// SegmentCells), of a segment cell and either
+// - a cell beyond the height limit over a support (`rise` > 0: by how much) whose surface, so
+//   joined to its neighbours, rises at least `min_rise` beyond the limit (the rest of a wall,
+//   not the top of a box whose own shelf went unseen), or
+// - a cell on a horizontal plane (`plane_of`: index into `planes`, -1 off every plane) that the
+//   segment cell lies below by more than the plane tolerance tol_abs + tol_m2 z² (a panel or a
+//   board's edge meeting the shelf above).
+// Such a segment is the foot of something taller than the limit, or part of the furniture.
+// 0 min_edges keeps every segment. Relabels in raster order of each segment's first cell and
+// returns the new count.
+int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<float>& rise,
+                                     const std::vector<int>& plane_of,
+                                     const std::vector<DetectedPlane>& planes, float tol_abs,
+                                     float tol_m2, int min_edges, float min_rise,
+                                     float cos_concave, std::vector<int32_t>& labels,
+                                     int segments);
+
 int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
                  const std::vector<CellKind>& cell_kind, const SegmentationOptions& options,
                  std::vector<int32_t>& labels);
