@@ -68,6 +68,13 @@ absl::Status PipelineOptions::Validate() const {
         "candidate_generator: unknown generator '", candidate_generator,
         "'; registered: ", discovery::CandidateGeneratorRegistry::Builtin().NameList()));
   }
+  // The generator's own options, checked here so that a bad value stops `lrod run` before it
+  // ingests anything rather than failing the job's first task.
+  if (auto generator = discovery::CandidateGeneratorRegistry::Builtin().Create(
+          candidate_generator, generator_options);
+      !generator.ok()) {
+    return generator.status();
+  }
   return absl::OkStatus();
 }
 

@@ -207,6 +207,15 @@ TEST(CliRun, BadInputIsAUsageErrorNamingIt) {
   const auto bad_config = RunCommand(LrodBinary() + " run " + kStream + " --config " + config.string());
   EXPECT_EQ(bad_config.exit_code, 2);
   EXPECT_NE(bad_config.err.find("gamma_min"), std::string::npos) << bad_config.err;
+  // A generator option is checked before anything is ingested.
+  { std::ofstream(config) << R"({"generator_options": {"min_cut_rise": -1}})"; }
+  const fs::path data_dir = FreshDir("bad-generator-options");
+  const auto bad_generator = RunCommand(LrodBinary() + " run " + kStream + " --config " +
+                                        config.string() + " --data-dir " + data_dir.string());
+  EXPECT_EQ(bad_generator.exit_code, 2);
+  EXPECT_NE(bad_generator.err.find("min_cut_rise"), std::string::npos) << bad_generator.err;
+  EXPECT_EQ(bad_generator.err.find("task"), std::string::npos) << bad_generator.err;
+  EXPECT_FALSE(fs::exists(data_dir / "store")) << "it ingested before failing";
   fs::remove(config);
 }
 
