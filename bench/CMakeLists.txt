@@ -17,4 +17,11 @@ lrod_warnings(candidates_bench)
 # Candidates of a labelled dataset against its ground truth, one TSV row each (diagnostics of
 # the candidate filters; see the file's header).
 lrod_executable(candidate_diag SOURCES candidate_diag.cc DEPS lrod_dataset lrod_discovery opencv_imgcodecs)
+# It also reads a dataset without labels (it divided by the labels' width, 0, and crashed).
+# Passes when it exits 0 and prints at least one candidate row below the header.
+add_test(NAME CandidateDiag.ReadsADatasetWithoutLabels
+         COMMAND bash -c "set -o pipefail; \"$0\" \"$1\" | awk 'NR > 1 { n++ } END { exit n == 0 }'"
+                 $<TARGET_FILE:candidate_diag>
+                 "${PROJECT_SOURCE_DIR}/../shared/data/real/7scenes_redkitchen")
+set_tests_properties(CandidateDiag.ReadsADatasetWithoutLabels PROPERTIES LABELS integration)
 lrod_executable(global_diag SOURCES global_diag.cc DEPS lrod_pipeline lrod_dataset lrod_discovery)

@@ -2,7 +2,8 @@
 // indices listed in a file, e.g. a run's kept frames from catalog.json), generates the default
 // candidates, computes their local descriptors and prints one TSV row per candidate: frame, id,
 // pixels, objectness, extent (cm), PCA shape features, world centroid, the dominant
-// ground-truth label, its share of the pixels, and whether that object is in the ground truth.
+// ground-truth label, its share of the pixels, and whether that object is in the ground truth
+// (label 0 and share 0 on a dataset without labels).
 //
 //   jq '.frames[].index' /tmp/run/catalog.json > /tmp/kept.txt
 //   build/dev/bench/candidate_diag 'sim:kitchen?minutes=2&seed=1' /tmp/kept.txt > /tmp/cands.tsv
@@ -119,7 +120,8 @@ int main(int argc, char** argv) {
       }
       discovery::ComputeFeatures(c, discovery::FeatureOptions::Local());
       std::map<uint32_t, size_t> count;
-      for (uint32_t p : c.pixels) {
+      // Without labels (e.g. 7-Scenes) every candidate lies on label 0 with share 0.
+      for (uint32_t p : frame.labels.empty() ? std::vector<uint32_t>{} : c.pixels) {
         ++count[frame.labels.at<uint16_t>(static_cast<int>(p / frame.labels.cols),
                                           static_cast<int>(p % frame.labels.cols))];
       }
@@ -138,7 +140,7 @@ int main(int argc, char** argv) {
                   100 * f.extent[0], 100 * f.extent[1], 100 * f.extent[2], f.shape.linearity,
                   f.shape.planarity, f.shape.scatterness, f.centroid_world.x(),
                   f.centroid_world.y(), f.centroid_world.z(), top,
-                  static_cast<double>(top_n) / static_cast<double>(c.pixels.size()),
+                  c.pixels.empty() ? 0.0 : static_cast<double>(top_n) / static_cast<double>(c.pixels.size()),
                   top != 0 && in_gt.contains(top) && in_gt[top] ? 1 : 0);
     }
   }
