@@ -118,6 +118,10 @@ enum class CellKind : uint8_t { kInvalid, kPlane, kFree };
 // further apart than color_split_distance, both large enough for a candidate, both bounded by
 // physical boundaries (missing depth, planes, jumps, concave creases) for at least
 // min_object_separation of their outline, and not meeting at a convex crease. Returns n.
+int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
+                 const std::vector<CellKind>& cell_kind, const SegmentationOptions& options,
+                 std::vector<int32_t>& labels);
+
 // Joins the inside of an open container (a pot, a mug, a bowl) to its outer wall: segmentation
 // cuts them apart at the near rim, where the depth jumps by the container's width. Segment B
 // joins A when B lies beyond A across a depth jump along most of their shared edge, both reach
@@ -152,10 +156,6 @@ int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<flo
                                      float tol_m2, int min_edges, float min_rise,
                                      float cos_concave, std::vector<int32_t>& labels,
                                      int segments);
-
-int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
-                 const std::vector<CellKind>& cell_kind, const SegmentationOptions& options,
-                 std::vector<int32_t>& labels);
 
 // Per segment, the share of its outline on the cells (edges to cells of other labels, and the
 // image border) that is a physical boundary: missing depth, a plane, a depth jump down to
