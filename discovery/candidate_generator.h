@@ -214,7 +214,7 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // Drop a segment whose surface runs on, without a depth jump or a concave crease, into
     // structure higher than itself: into cells beyond max_height over a horizontal support
     // whose surface rises at least min_cut_rise further (the foot of something taller than any
-    // object: a wall beside a door, a bookcase's side, a chair's back, a person), or up into a
+    // object: a wall beside a door, a bookcase's or a desk's side panel, a person), or up into a
     // horizontal support above it (a shelf's side panel under the board above). At least
     // min_cut_edges cell edges must cross. Defaults 3 (one or two can be noise), >= 0, 0 keeps
     // every segment; and 0.1 m (the top of a box whose own shelf went unseen, which reaches a
