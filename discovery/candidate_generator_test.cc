@@ -451,21 +451,27 @@ bool HasCandidateOn(const std::vector<Candidate>& candidates, const RenderedScen
                      [&](const Candidate& c) { return Majority(c, scene.truth).first == id; });
 }
 
+// The tabletop with its boxes and ball and `extra` boxes, seen from higher and further back
+// than Tabletop(), so that something tall on the table stays in view.
+RenderedScene TabletopFromHigher(const std::vector<Box>& extra) {
+  return RenderTabletop(true, {0.0, -0.6, 1.55}, {0.0, 0.35, kTableHeight + 0.1}, 0.0, extra);
+}
+
+// Generator options that keep every segment, whatever runs on into structure.
+const nlohmann::json kKeepEverySegment = {{"min_cut_edges", 0}};
+
 // A post 0.8 m tall stands on the table beside the boxes: the height limit cuts it at 0.5 m,
 // and what is left below is the foot of something taller than any object, not an object.
 TEST(PlaneCandidateGenerator, WhatRunsOnAboveTheHeightLimitIsNoCandidate) {
   const std::vector<Box> post = {
       {{-0.45, 0.3, kTableHeight}, {-0.33, 0.36, kTableHeight + 0.8}, kKeyboard, {90, 90, 90}}};
-  const RenderedScene scene = RenderTabletop(true, {0.0, -0.6, 1.55}, {0.0, 0.35, kTableHeight + 0.1},
-                                             0.0, post);
+  const RenderedScene scene = TabletopFromHigher(post);
   ASSERT_GT(PixelsOf(scene.truth, kKeyboard), 3000);
   const std::vector<Candidate> kept = CandidatesOf(scene, nullptr);
   EXPECT_FALSE(HasCandidateOn(kept, scene, kKeyboard));
   const std::set<uint16_t> found = ObjectsOfPureCandidates(kept, scene.truth);
   EXPECT_EQ(found, (std::set<uint16_t>{kRedBox, kBlueBox, kBall}));
-  nlohmann::json keep_all;
-  keep_all["min_cut_edges"] = 0;
-  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, keep_all), scene, kKeyboard));
+  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, kKeepEverySegment), scene, kKeyboard));
 }
 
 // A box 0.56 m tall on the table reaches 6 cm beyond the height limit: as high as a box on a
@@ -474,8 +480,7 @@ TEST(PlaneCandidateGenerator, WhatRunsOnAboveTheHeightLimitIsNoCandidate) {
 TEST(PlaneCandidateGenerator, ABoxReachingJustBeyondTheLimitStays) {
   const std::vector<Box> tall_box = {
       {{-0.45, 0.3, kTableHeight}, {-0.3, 0.4, kTableHeight + 0.56}, kKeyboard, {90, 90, 90}}};
-  const RenderedScene scene = RenderTabletop(true, {0.0, -0.6, 1.55}, {0.0, 0.35, kTableHeight + 0.1},
-                                             0.0, tall_box);
+  const RenderedScene scene = TabletopFromHigher(tall_box);
   ASSERT_GT(PixelsOf(scene.truth, kKeyboard), 3000);
   EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, nullptr), scene, kKeyboard));
   nlohmann::json any_rise;
@@ -497,9 +502,7 @@ TEST(PlaneCandidateGenerator, APanelUnderTheShelfAboveIsNoCandidate) {
   const std::set<uint16_t> found = ObjectsOfPureCandidates(kept, scene.truth);
   EXPECT_TRUE(found.contains(kRedBox));
   EXPECT_TRUE(found.contains(kBall));
-  nlohmann::json keep_all;
-  keep_all["min_cut_edges"] = 0;
-  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, keep_all), scene, kKeyboard));
+  EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, kKeepEverySegment), scene, kKeyboard));
 }
 
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {

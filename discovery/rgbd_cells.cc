@@ -922,9 +922,21 @@ int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<flo
   auto joined = [&](int a, int b) {
     return grid.Continuous(a, b) && !IsConcaveEdge(grid, a, b, cos_concave);
   };
+  // Most frames have no segment beside a cell beyond the limit: then only planes above count,
+  // and the surfaces beyond need no grouping.
+  bool touches_beyond = false;
+  for (int r = 0; r < grid.rows && !touches_beyond; ++r) {
+    for (int col = 0; col < grid.cols && !touches_beyond; ++col) {
+      const int i = r * grid.cols + col;
+      for (int j : {col + 1 < grid.cols ? i + 1 : -1, r + 1 < grid.rows ? i + grid.cols : -1}) {
+        if (j < 0) continue;
+        touches_beyond |= (labels[i] >= 0 && rise[j] > 0.0f) || (labels[j] >= 0 && rise[i] > 0.0f);
+      }
+    }
+  }
   // The surfaces beyond the limit, and how high each rises.
-  DisjointSets beyond(n);
-  for (int r = 0; r < grid.rows; ++r) {
+  DisjointSets beyond(touches_beyond ? n : 0);
+  for (int r = 0; r < grid.rows && touches_beyond; ++r) {
     for (int col = 0; col < grid.cols; ++col) {
       const int i = r * grid.cols + col;
       if (rise[i] <= 0.0f) continue;
@@ -935,8 +947,8 @@ int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<flo
       }
     }
   }
-  std::vector<float> highest(n, 0.0f);
-  for (int c = 0; c < n; ++c) {
+  std::vector<float> highest(touches_beyond ? n : 0, 0.0f);
+  for (int c = 0; c < n && touches_beyond; ++c) {
     if (rise[c] > 0.0f) highest[beyond.Find(c)] = std::max(highest[beyond.Find(c)], rise[c]);
   }
   std::vector<int> crossings(segments, 0);
