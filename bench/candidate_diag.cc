@@ -7,6 +7,12 @@
 //
 //   jq '.frames[].index' /tmp/run/catalog.json > /tmp/kept.txt
 //   build/dev/bench/candidate_diag 'sim:kitchen?minutes=2&seed=1' /tmp/kept.txt > /tmp/cands.tsv
+//
+// Environment: DIAG_VISIBLE=1 prints each label's visible pixels per frame; DIAG_DUMP=FRAME
+// writes that frame's candidates and depth as images and prints its planes; with it,
+// DIAG_LABEL=ID prints where that label's pixels lie against each plane (a thin thing on a wall
+// either stands out of the plane's tolerance or not); DIAG_SUPPORT=1 prints the candidates'
+// heights over each plane. All to stderr.
 
 #include <algorithm>
 #include <cstdio>
@@ -95,6 +101,36 @@ int main(int argc, char** argv) {
         for (const auto& pl : candidates->front().support_planes) {
           std::fprintf(stderr, "PLANE n=(%.3f %.3f %.3f) d=%.3f vertical=%d inliers=%u\n", pl.normal.x(),
                        pl.normal.y(), pl.normal.z(), pl.d, pl.vertical ? 1 : 0, pl.inliers);
+        }
+      }
+      if (const char* label = getenv("DIAG_LABEL"); label != nullptr && !frame.labels.empty() &&
+          !candidates->empty()) {
+        // Where the pixels of one ground-truth label lie against each plane: the 10%, 50% and
+        // 90% quantiles of their signed distance (m) and their median depth, to stderr.
+        const int wanted_label = std::atoi(label);
+        const CameraIntrinsics& k = (*dataset)->intrinsics();
+        std::vector<Eigen::Vector3f> points;
+        for (int r = 0; r < frame.labels.rows; ++r) {
+          for (int col = 0; col < frame.labels.cols; ++col) {
+            const float z = frame.depth.at<float>(r, col);
+            if (frame.labels.at<uint16_t>(r, col) != wanted_label || z <= 0.0f) continue;
+            points.emplace_back(static_cast<float>((col - k.cx) / k.fx) * z,
+                                static_cast<float>((r - k.cy) / k.fy) * z, z);
+          }
+        }
+        const auto& planes = candidates->front().support_planes;
+        for (size_t pl = 0; pl < planes.size() && !points.empty(); ++pl) {
+          std::vector<float> h;
+          std::vector<float> z;
+          for (const auto& p : points) {
+            h.push_back(planes[pl].HeightOf(p));
+            z.push_back(p.z());
+          }
+          std::sort(h.begin(), h.end());
+          std::sort(z.begin(), z.end());
+          std::fprintf(stderr, "LABEL %d plane %zu: %zu pixels, height %.4f / %.4f / %.4f, depth %.3f\n",
+                       wanted_label, pl, h.size(), h[h.size() / 10], h[h.size() / 2], h[h.size() * 9 / 10],
+                       z[z.size() / 2]);
         }
       }
       cv::Mat depth8;
