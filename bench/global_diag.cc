@@ -6,7 +6,8 @@
 // partial model that Θglobal's edge part would join to one dropped by its node part (a part of
 // something too large, or an object beside dropped junk), and (4) every pair of partial models
 // on different ground-truth objects that Θglobal joined directly, with each conjunct's value
-// (the edges that merged two objects). Rows start with PM, PAIR, NEAR_DROPPED and WRONG_EDGE;
+// (the edges that merged two objects), and (5) the same for pairs of one object (RIGHT_EDGE).
+// Rows start with PM, PAIR, NEAR_DROPPED, WRONG_EDGE and RIGHT_EDGE;
 // a summary of the first failing conjunct per pair comes between (2) and (3).
 //
 //   build/dev/bench/global_diag 'sim:kitchen?minutes=2&seed=1' [CONFIG_JSON] > /tmp/global.tsv
@@ -190,6 +191,30 @@ int main(int argc, char** argv) {
       if (edge <= 0.5) continue;  // joined through others, not directly
       std::printf("WRONG_EDGE\t%zu\t%zu\t%u\t%u\t%llu", i, j, gt[i], gt[j],
                   static_cast<unsigned long long>(object_of_pm.at(pms[i].id)));
+      for (const auto& c : conjuncts) std::printf("\t%.3f", c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
+      std::printf("\n");
+    }
+  }
+
+  // (5) The edges that joined partial models of one ground-truth object directly, with the
+  // same columns as (4) and the ratio of their longest dimensions: what a rule against the
+  // wrong edges must keep.
+  std::printf("RIGHT_EDGE	a	b	gt	same_sequence	size_ratio");
+  for (const auto& c : conjuncts) std::printf("\t%s", c.ToString().c_str());
+  std::printf("\n");
+  for (size_t i = 0; i < pms.size(); ++i) {
+    for (size_t j = i + 1; j < pms.size(); ++j) {
+      if (gt[i] == 0 || gt[i] != gt[j] || !object_of_pm.contains(pms[i].id) ||
+          !object_of_pm.contains(pms[j].id) || object_of_pm.at(pms[i].id) != object_of_pm.at(pms[j].id)) {
+        continue;
+      }
+      double edge = 1.0;
+      for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
+      if (edge <= 0.5) continue;
+      const float a = pms[i].descriptor.features.extent[0];
+      const float b = pms[j].descriptor.features.extent[0];
+      std::printf("RIGHT_EDGE\t%zu\t%zu\t%u\t%d\t%.2f", i, j, gt[i],
+                  pms[i].sequence_id == pms[j].sequence_id ? 1 : 0, std::max(a, b) / std::max(1e-6f, std::min(a, b)));
       for (const auto& c : conjuncts) std::printf("\t%.3f", c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
       std::printf("\n");
     }
