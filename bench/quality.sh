@@ -5,6 +5,9 @@
 #   bench/quality.sh "kitchen:2 office:2" "1 2 3" [--global-constraints EXPR ...]
 #   LROD=build/release/client/lrod QUALITY_WORK=/tmp/q bench/quality.sh "kitchen:2" "1"
 #
+# Each run's store stays in QUALITY_WORK beside its run and eval JSON (about 0.8 GB for 2
+# minutes); QUALITY_KEEP_STORES=0 deletes it once evaluated.
+#
 # Columns as in ablation.sh: avg F1, recall at 90% precision, precision and recall with every
 # model, models by category, the failing criterion of the invalid ones, and seconds.
 set -euo pipefail
@@ -32,6 +35,7 @@ for stream in $STREAMS; do
     rm -rf "$dir"
     "$LROD" run "$uri" --data-dir "$dir" --json "$@" > "$dir.run.json"
     "$LROD" eval --gt "$uri" --data-dir "$dir" --json > "$dir.eval.json"
+    if [[ "${QUALITY_KEEP_STORES:-1}" == 0 ]]; then rm -rf "$dir"; fi
     row=$(jq -r -n --slurpfile run "$dir.run.json" --slurpfile ev "$dir.eval.json" \
       --arg stream "$preset ${minutes} min, seed $seed" '
       ($run[0]) as $r | ($ev[0]) as $e |
