@@ -12,7 +12,9 @@
 // writes that frame's candidates and depth as images and prints its planes; with it,
 // DIAG_LABEL=ID prints where that label's pixels lie against each plane (a thin thing on a wall
 // either stands out of the plane's tolerance or not); DIAG_SUPPORT=1 prints the candidates'
-// heights over each plane. All to stderr.
+// heights over each plane. All to stderr. DIAG_HEIGHTMAP=K (with DIAG_DUMP) draws every pixel's
+// signed distance to the frame's plane K, within 3 cm, into /tmp/diag_height.png: a fit that
+// lies between a wall and a board on it shows both, one bluish and one reddish.
 
 #include <algorithm>
 #include <cstdio>
@@ -23,6 +25,7 @@
 #include <string>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "dataset/open_dataset.h"
 #include "discovery/candidate_generator.h"
@@ -132,6 +135,27 @@ int main(int argc, char** argv) {
                        wanted_label, pl, h.size(), h[h.size() / 10], h[h.size() / 2], h[h.size() * 9 / 10],
                        z[z.size() / 2]);
         }
+      }
+      if (const char* hm = getenv("DIAG_HEIGHTMAP"); hm != nullptr && !candidates->empty() &&
+          std::atoi(hm) >= 0 && static_cast<size_t>(std::atoi(hm)) < candidates->front().support_planes.size()) {
+        // Each pixel's signed distance to plane K within 3 cm, blue behind to red in front.
+        const auto& pl = candidates->front().support_planes[static_cast<size_t>(std::atoi(hm))];
+        const CameraIntrinsics& k = (*dataset)->intrinsics();
+        cv::Mat img(frame.depth.rows, frame.depth.cols, CV_8UC3, cv::Scalar(0, 0, 0));
+        for (int r = 0; r < frame.depth.rows; ++r) {
+          for (int col = 0; col < frame.depth.cols; ++col) {
+            const float z = frame.depth.at<float>(r, col);
+            if (z <= 0.0f) continue;
+            const Eigen::Vector3f p(static_cast<float>((col - k.cx) / k.fx) * z, static_cast<float>((r - k.cy) / k.fy) * z, z);
+            const float h = pl.HeightOf(p);
+            if (std::abs(h) > 0.03f) continue;
+            const int v = static_cast<int>(std::clamp((h + 0.03f) / 0.06f * 255.0f, 0.0f, 255.0f));
+            img.at<cv::Vec3b>(r, col) = cv::Vec3b(255 - v, 0, v);  // blue behind, red in front
+          }
+        }
+        cv::Mat small;
+        cv::blur(img, small, cv::Size(4, 4));
+        cv::imwrite("/tmp/diag_height.png", small);
       }
       cv::Mat depth8;
       frame.depth.convertTo(depth8, CV_8U, 60.0);
