@@ -60,7 +60,7 @@ absl::Status InRange(double value, double lo, double hi, std::string_view field)
 }
 
 internal::AssemblyOptions AssemblyFrom(const SegmentationOptions& s, double tol_abs,
-                                       double tol_m2) {
+                                       double tol_m2, double tol_front_m2) {
   internal::AssemblyOptions a;
   a.min_pixels = s.min_pixels;
   a.max_pixels_fraction = s.max_pixels_fraction;
@@ -70,6 +70,7 @@ internal::AssemblyOptions AssemblyFrom(const SegmentationOptions& s, double tol_
   a.max_object_extent = static_cast<float>(s.max_object_extent);
   a.plane_tolerance_abs = static_cast<float>(tol_abs);
   a.plane_tolerance_per_m2 = static_cast<float>(tol_m2);
+  a.plane_tolerance_front_per_m2 = static_cast<float>(tol_front_m2);
   a.concave_angle_rad = static_cast<float>(s.concave_angle_deg * kDegToRad);
   return a;
 }
@@ -170,6 +171,8 @@ absl::Status PlaneSearchOptions::Validate() const {
   }
   LROD_RETURN_IF_ERROR(Positive(inlier_distance, "planes.inlier_distance"));
   LROD_RETURN_IF_ERROR(InRange(inlier_distance_per_m2, 0.0, 1.0, "planes.inlier_distance_per_m2"));
+  LROD_RETURN_IF_ERROR(InRange(vertical_front_distance_per_m2, 0.0, 1.0,
+                               "planes.vertical_front_distance_per_m2"));
   LROD_RETURN_IF_ERROR(Positive(min_plane_area, "planes.min_plane_area"));
   LROD_RETURN_IF_ERROR(InRange(min_plane_cells, 3, 1 << 24, "planes.min_plane_cells"));
   if (world_up.has_value()) {
@@ -199,6 +202,7 @@ void to_json(nlohmann::json& j, const PlaneSearchOptions& o) {
   j = {{"smooth_angle_deg", o.smooth_angle_deg},
        {"inlier_distance", o.inlier_distance},
        {"inlier_distance_per_m2", o.inlier_distance_per_m2},
+       {"vertical_front_distance_per_m2", o.vertical_front_distance_per_m2},
        {"min_plane_area", o.min_plane_area},
        {"min_plane_cells", o.min_plane_cells},
        {"world_up", o.world_up.has_value() ? nlohmann::json(*o.world_up) : nlohmann::json(nullptr)},
@@ -214,13 +218,15 @@ void to_json(nlohmann::json& j, const PlaneSearchOptions& o) {
 void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
   RejectUnknownKeys(j,
                     {"smooth_angle_deg", "inlier_distance", "inlier_distance_per_m2",
-                     "min_plane_area", "min_plane_cells", "world_up", "camera_up_hint",
-                     "max_camera_tilt_deg", "orientation_tolerance_deg", "find_vertical",
+                     "vertical_front_distance_per_m2", "min_plane_area", "min_plane_cells",
+                     "world_up", "camera_up_hint", "max_camera_tilt_deg", "orientation_tolerance_deg", "find_vertical",
                      "hull_margin", "grazing_angle_deg", "min_support_spacing"},
                     "planes");
   o.smooth_angle_deg = j.value("smooth_angle_deg", o.smooth_angle_deg);
   o.inlier_distance = j.value("inlier_distance", o.inlier_distance);
   o.inlier_distance_per_m2 = j.value("inlier_distance_per_m2", o.inlier_distance_per_m2);
+  o.vertical_front_distance_per_m2 =
+      j.value("vertical_front_distance_per_m2", o.vertical_front_distance_per_m2);
   o.min_plane_area = j.value("min_plane_area", o.min_plane_area);
   o.min_plane_cells = j.value("min_plane_cells", o.min_plane_cells);
   if (j.contains("world_up")) {
@@ -307,6 +313,7 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
     const int n = grid.size();
     const float tol_abs = static_cast<float>(search.inlier_distance);
     const float tol_m2 = static_cast<float>(search.inlier_distance_per_m2);
+    const float tol_front_m2 = static_cast<float>(search.vertical_front_distance_per_m2);
     const float margin = static_cast<float>(search.hull_margin);
     const float max_height = static_cast<float>(options_.max_height);
     const float max_height_vertical = static_cast<float>(options_.max_height_vertical);
@@ -318,13 +325,15 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
       if (!grid.Valid(c)) continue;
       const Eigen::Vector3f& p = grid.points[c];
       const float tolerance = internal::PlaneTolerance(tol_abs, tol_m2, p.z());
+      const float front_tolerance = internal::PlaneTolerance(tol_abs, tol_front_m2, p.z());
       bool on_plane = false;
       bool above = false;
       float beyond_limit = std::numeric_limits<float>::infinity();  // least, over the hulls
       for (size_t k = 0; k < planes.size(); ++k) {
         const internal::DetectedPlane& plane = planes[k];
         const float h = plane.plane.HeightOf(p);
-        if (std::abs(h) < tolerance) {
+        // In front of a vertical plane the tighter tolerance (a calendar on a board).
+        if (std::abs(h) < (plane.plane.vertical && h > 0.0f ? front_tolerance : tolerance)) {
           if (plane.plane.vertical || plane.InsideHull(p, margin)) {
             on_plane = true;
             plane_of[c] = static_cast<int>(k);
@@ -363,7 +372,7 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
     supports.reserve(planes.size());
     for (const internal::DetectedPlane& plane : planes) supports.push_back(plane.plane);
     return internal::AssembleCandidates(frame, intrinsics, context, grid, labels, segments, kind,
-                                        supports, AssemblyFrom(seg, tol_abs, tol_m2));
+                                        supports, AssemblyFrom(seg, tol_abs, tol_m2, tol_front_m2));
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("candidate generator 'planes': OpenCV: ", e.what()));
   }
@@ -412,7 +421,7 @@ absl::StatusOr<std::vector<Candidate>> DepthSegmentGenerator::Generate(
     std::vector<int32_t> labels;
     const int segments = internal::SegmentCells(grid, mask, kind, seg, labels);
     return internal::AssembleCandidates(frame, intrinsics, context, grid, labels, segments, kind,
-                                        {}, AssemblyFrom(seg, 0.0, 0.0));
+                                        {}, AssemblyFrom(seg, 0.0, 0.0, 0.0));
   } catch (const cv::Exception& e) {
     return absl::InternalError(
         absl::StrCat("candidate generator 'depth_segments': OpenCV: ", e.what()));

@@ -143,6 +143,13 @@ struct PlaneSearchOptions {
   // the Kinect's depth error grows with z². Defaults 0.006 m and 0.004 m⁻¹.
   double inlier_distance = 0.006;
   double inlier_distance_per_m2 = 0.004;
+  // What lies in front of a vertical plane (a wall, a board) is on it only within
+  // inlier_distance + vertical_front_distance_per_m2 * z²: flat things hanging on a board
+  // (a calendar 1.1 cm thick) stand out of it further away than the full tolerance allows
+  // (1.1 m), and a board stays out of its wall's plane; what lies behind a plane (the wall
+  // behind a board) keeps the full tolerance. Default 0.001 (2.2 m for 1.1 cm), [0, 1];
+  // inlier_distance_per_m2 makes the tolerance symmetric.
+  double vertical_front_distance_per_m2 = 0.001;
   // A support plane covers at least this area (convex hull of its inliers, m²) and this many
   // cells. Defaults 0.1 m² (more than a book, less than a visible table top) and 50.
   double min_plane_area = 0.1;

@@ -505,6 +505,47 @@ TEST(PlaneCandidateGenerator, APanelUnderTheShelfAboveIsNoCandidate) {
   EXPECT_TRUE(HasCandidateOn(CandidatesOf(scene, kKeepEverySegment), scene, kKeyboard));
 }
 
+// A calendar 1.1 cm thick hangs flat on the wall, seen from 2 m. There the plane tolerance
+// (0.006 + 0.004 z² = 2.2 cm) would take it for part of the wall; in front of a vertical plane
+// the tighter vertical_front_distance_per_m2 (0.006 + 0.001 z² = 1 cm) keeps it apart.
+TEST(PlaneCandidateGenerator, AFlatCalendarOnAFarWallStandsOutOfIt) {
+  const std::vector<Box> calendar = {
+      {{-0.15, kWallY - 0.011, 1.3}, {0.15, kWallY, 1.6}, kRedBox, {200, 30, 30}}};
+  const RenderedScene scene =
+      RenderTabletop(false, {0.0, kWallY - 2.0, 1.45}, {0.0, kWallY, 1.45}, 0.0, calendar);
+  ASSERT_GT(PixelsOf(scene.truth, kRedBox), 3000);
+  const std::vector<Candidate> kept = CandidatesOf(scene, nullptr);
+  EXPECT_EQ(ObjectsOfPureCandidates(kept, scene.truth), (std::set<uint16_t>{kRedBox}));
+  int calendar_pixels = 0;
+  for (const Candidate& c : kept) {
+    if (Majority(c, scene.truth).first == kRedBox) calendar_pixels += static_cast<int>(c.pixels.size());
+  }
+  EXPECT_GT(calendar_pixels, 0.8 * PixelsOf(scene.truth, kRedBox));
+  nlohmann::json symmetric;
+  symmetric["planes"]["vertical_front_distance_per_m2"] = 0.004;
+  EXPECT_FALSE(HasCandidateOn(CandidatesOf(scene, symmetric), scene, kRedBox));
+}
+
+// A cork board 1.5 cm thick hangs on the wall with a calendar on it, seen from 1.6 m. The
+// board is a support of its own: the wall's plane does not take it (what lies in front of a
+// vertical plane is on it only within the front tolerance), so the calendar stands out of the
+// board's plane, and the board itself is no candidate.
+TEST(PlaneCandidateGenerator, ABoardOnTheWallIsASupportForTheCalendarOnIt) {
+  const std::vector<Box> board_and_calendar = {
+      {{-0.45, kWallY - 0.015, 1.05}, {0.45, kWallY, 1.75}, kMonitor, {150, 110, 70}},
+      {{-0.1, kWallY - 0.026, 1.3}, {0.12, kWallY - 0.015, 1.55}, kRedBox, {200, 30, 30}}};
+  const RenderedScene scene =
+      RenderTabletop(false, {0.0, kWallY - 1.6, 1.4}, {0.0, kWallY, 1.4}, 0.0, board_and_calendar);
+  ASSERT_GT(PixelsOf(scene.truth, kRedBox), 5000);
+  ASSERT_GT(PixelsOf(scene.truth, kMonitor), 50000);
+  const std::vector<Candidate> kept = CandidatesOf(scene, nullptr);
+  EXPECT_EQ(ObjectsOfPureCandidates(kept, scene.truth), (std::set<uint16_t>{kRedBox}));
+  ASSERT_FALSE(kept.empty());
+  int vertical_supports = 0;
+  for (const SupportPlane& plane : kept.front().support_planes) vertical_supports += plane.vertical;
+  EXPECT_EQ(vertical_supports, 2) << "the wall and the board";
+}
+
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {
   const RenderedScene& scene = Tabletop();
   auto generator = MakeGenerator("planes");
@@ -884,6 +925,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   options.planes.find_vertical = false;
   options.planes.camera_up_hint = {0.0, -0.8, -0.6};
   options.planes.grazing_angle_deg = 7.5;
+  options.planes.vertical_front_distance_per_m2 = 0.002;
   options.join_container_insides = false;
   options.min_cut_edges = 7;
   options.min_cut_rise = 0.25;
@@ -896,6 +938,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   EXPECT_FALSE(back.planes.find_vertical);
   EXPECT_EQ(back.planes.grazing_angle_deg, 7.5);
   EXPECT_EQ(back.planes.min_support_spacing, 0.07);
+  EXPECT_EQ(back.planes.vertical_front_distance_per_m2, 0.002);
   EXPECT_EQ(back.max_height_vertical, 0.12);
   EXPECT_FALSE(back.join_container_insides);
   EXPECT_EQ(back.min_cut_edges, 7);
@@ -933,6 +976,9 @@ TEST(CandidateGeneratorOptions, ValidateNamesTheField) {
   p = {};
   p.grazing_angle_deg = 50.0;
   EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.grazing_angle_deg"));
+  p = {};
+  p.vertical_front_distance_per_m2 = -0.001;
+  EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.vertical_front_distance_per_m2"));
   p = {};
   p.min_support_spacing = -0.1;
   EXPECT_THAT(std::string(p.Validate().message()), HasSubstr("planes.min_support_spacing"));

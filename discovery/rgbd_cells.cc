@@ -515,6 +515,7 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   const int n = grid.size();
   const float tol_abs = static_cast<float>(options.inlier_distance);
   const float tol_m2 = static_cast<float>(options.inlier_distance_per_m2);
+  const float tol_front_m2 = static_cast<float>(options.vertical_front_distance_per_m2);
   const float cos_smooth = static_cast<float>(std::cos(options.smooth_angle_deg * kDegToRad));
   // Inliers may deviate more in normal than neighbours do from each other.
   const float cos_inlier = static_cast<float>(std::cos(std::min(
@@ -645,10 +646,18 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     std::vector<int> inliers;
     for (int iteration = 0; iteration < 2; ++iteration) {
       inliers.clear();
+      // A plane that cannot be horizontal (its normal further from up than a horizontal one's
+      // may be) takes what lies in front of it only within the front tolerance: a board in
+      // front of its wall, and the flat things on the board, stay out of the wall's fit.
+      const bool maybe_vertical = std::abs(fit.normal.dot(up_guess)) < cos_up_guess;
       for (int c = 0; c < n; ++c) {
         if (claimed[c] || !grid.Valid(c)) continue;
         const Eigen::Vector3f& p = grid.points[c];
-        if (std::abs(fit.normal.dot(p) + fit.d) > PlaneTolerance(tol_abs, tol_m2, p.z())) continue;
+        const float h = fit.normal.dot(p) + fit.d;
+        if ((maybe_vertical && h > 0.0f) ? h >= PlaneTolerance(tol_abs, tol_front_m2, p.z())
+                                         : std::abs(h) > PlaneTolerance(tol_abs, tol_m2, p.z())) {
+          continue;
+        }
         if (grid.HasNormal(c) && grid.normals[c].dot(fit.normal) < cos_inlier) continue;
         inliers.push_back(c);
       }
@@ -1370,8 +1379,17 @@ std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrin
         if (nb.check_planes) {
           const float tolerance =
               PlaneTolerance(options.plane_tolerance_abs, options.plane_tolerance_per_m2, z);
+          const float front_tolerance =
+              PlaneTolerance(options.plane_tolerance_abs, options.plane_tolerance_front_per_m2, z);
           bool on_plane = false;
-          for (const SupportPlane& plane : planes) on_plane |= std::abs(plane.HeightOf(p)) < tolerance;
+          for (const SupportPlane& plane : planes) {
+            const float h = plane.HeightOf(p);
+            // In front of a vertical plane, the tighter tolerance only inside a segment: at an
+            // outline, a pixel's noise (several times a cell's) would carry the plane's own
+            // pixels into the segment.
+            const bool front = plane.vertical && h > 0.0f && nb.uniform;
+            on_plane |= std::abs(h) < (front ? front_tolerance : tolerance);
+          }
           if (on_plane) continue;
         }
         Candidate& seg = segments[best_label];

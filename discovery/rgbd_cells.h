@@ -179,6 +179,8 @@ struct AssemblyOptions {
   float max_object_extent = 0.0f;
   float plane_tolerance_abs = 0.0f;
   float plane_tolerance_per_m2 = 0.0f;
+  // In front of a vertical plane (PlaneSearchOptions::vertical_front_distance_per_m2).
+  float plane_tolerance_front_per_m2 = 0.0f;
   float concave_angle_rad = 0.0f;  // as SegmentCells, for the outline of the objectness
 };
 std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrinsics& intrinsics,
