@@ -106,19 +106,23 @@ int main(int argc, char** argv) {
                        pl.normal.y(), pl.normal.z(), pl.d, pl.vertical ? 1 : 0, pl.inliers);
         }
       }
+      // The camera-frame point of pixel (row, col) at depth z.
+      const CameraIntrinsics& k = (*dataset)->intrinsics();
+      auto camera_point = [&](int row, int col, float z) {
+        return Eigen::Vector3f(static_cast<float>((col - k.cx) / k.fx) * z,
+                               static_cast<float>((row - k.cy) / k.fy) * z, z);
+      };
       if (const char* label = getenv("DIAG_LABEL"); label != nullptr && !frame.labels.empty() &&
           !candidates->empty()) {
         // Where the pixels of one ground-truth label lie against each plane: the 10%, 50% and
         // 90% quantiles of their signed distance (m) and their median depth, to stderr.
         const int wanted_label = std::atoi(label);
-        const CameraIntrinsics& k = (*dataset)->intrinsics();
         std::vector<Eigen::Vector3f> points;
         for (int r = 0; r < frame.labels.rows; ++r) {
           for (int col = 0; col < frame.labels.cols; ++col) {
             const float z = frame.depth.at<float>(r, col);
             if (frame.labels.at<uint16_t>(r, col) != wanted_label || z <= 0.0f) continue;
-            points.emplace_back(static_cast<float>((col - k.cx) / k.fx) * z,
-                                static_cast<float>((r - k.cy) / k.fy) * z, z);
+            points.push_back(camera_point(r, col, z));
           }
         }
         const auto& planes = candidates->front().support_planes;
@@ -136,18 +140,17 @@ int main(int argc, char** argv) {
                        z[z.size() / 2]);
         }
       }
-      if (const char* hm = getenv("DIAG_HEIGHTMAP"); hm != nullptr && !candidates->empty() &&
-          std::atoi(hm) >= 0 && static_cast<size_t>(std::atoi(hm)) < candidates->front().support_planes.size()) {
+      const int heightmap_plane = getenv("DIAG_HEIGHTMAP") != nullptr ? std::atoi(getenv("DIAG_HEIGHTMAP")) : -1;
+      if (!candidates->empty() && heightmap_plane >= 0 &&
+          static_cast<size_t>(heightmap_plane) < candidates->front().support_planes.size()) {
         // Each pixel's signed distance to plane K within 3 cm, blue behind to red in front.
-        const auto& pl = candidates->front().support_planes[static_cast<size_t>(std::atoi(hm))];
-        const CameraIntrinsics& k = (*dataset)->intrinsics();
+        const auto& pl = candidates->front().support_planes[static_cast<size_t>(heightmap_plane)];
         cv::Mat img(frame.depth.rows, frame.depth.cols, CV_8UC3, cv::Scalar(0, 0, 0));
         for (int r = 0; r < frame.depth.rows; ++r) {
           for (int col = 0; col < frame.depth.cols; ++col) {
             const float z = frame.depth.at<float>(r, col);
             if (z <= 0.0f) continue;
-            const Eigen::Vector3f p(static_cast<float>((col - k.cx) / k.fx) * z, static_cast<float>((r - k.cy) / k.fy) * z, z);
-            const float h = pl.HeightOf(p);
+            const float h = pl.HeightOf(camera_point(r, col, z));
             if (std::abs(h) > 0.03f) continue;
             const int v = static_cast<int>(std::clamp((h + 0.03f) / 0.06f * 255.0f, 0.0f, 255.0f));
             img.at<cv::Vec3b>(r, col) = cv::Vec3b(255 - v, 0, v);  // blue behind, red in front

@@ -135,6 +135,12 @@ int main(int argc, char** argv) {
     nodes.push_back(pms[i].descriptor);
     nodes.back().id = i;
   }
+  // Θglobal's edge between two partial models under the each-factor rule: its weakest conjunct.
+  auto direct_edge = [&](size_t a, size_t b) {
+    double edge = 1.0;
+    for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[a], nodes[b], 0.5, nullptr));
+    return edge;
+  };
   for (size_t i = 0; i < pms.size(); ++i) {
     for (size_t j = i + 1; j < pms.size(); ++j) {
       if (gt[i] == 0 || gt[i] != gt[j]) continue;
@@ -166,8 +172,7 @@ int main(int argc, char** argv) {
     if (object_of_pm.contains(pms[d].id) || theta->NodeProbability(nodes[d], 0.5, nullptr) > 0.5) continue;
     for (size_t k = 0; k < pms.size(); ++k) {
       if (k == d || !object_of_pm.contains(pms[k].id)) continue;
-      double edge = 1.0;
-      for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[d], nodes[k], 0.5, nullptr));
+      const double edge = direct_edge(d, k);
       if (edge <= 0.5) continue;
       std::printf("NEAR_DROPPED\t%zu\t%zu\t%u\t%u\t%llu\t%zu\t%.3f\n", d, k, gt[d], gt[k],
                   static_cast<unsigned long long>(object_of_pm.at(pms[k].id)), pms[k].candidate_ids.size(), edge);
@@ -186,8 +191,7 @@ int main(int argc, char** argv) {
           object_of_pm.at(pms[i].id) != object_of_pm.at(pms[j].id)) {
         continue;
       }
-      double edge = 1.0;
-      for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
+      const double edge = direct_edge(i, j);
       if (edge <= 0.5) continue;  // joined through others, not directly
       std::printf("WRONG_EDGE\t%zu\t%zu\t%u\t%u\t%llu", i, j, gt[i], gt[j],
                   static_cast<unsigned long long>(object_of_pm.at(pms[i].id)));
@@ -199,7 +203,7 @@ int main(int argc, char** argv) {
   // (5) The edges that joined partial models of one ground-truth object directly, with the
   // same columns as (4) and the ratio of their longest dimensions: what a rule against the
   // wrong edges must keep.
-  std::printf("RIGHT_EDGE	a	b	gt	same_sequence	size_ratio");
+  std::printf("RIGHT_EDGE\ta\tb\tgt\tsame_sequence\tsize_ratio");
   for (const auto& c : conjuncts) std::printf("\t%s", c.ToString().c_str());
   std::printf("\n");
   for (size_t i = 0; i < pms.size(); ++i) {
@@ -208,8 +212,7 @@ int main(int argc, char** argv) {
           !object_of_pm.contains(pms[j].id) || object_of_pm.at(pms[i].id) != object_of_pm.at(pms[j].id)) {
         continue;
       }
-      double edge = 1.0;
-      for (const auto& c : conjuncts) edge = std::min(edge, c.EdgeProbability(nodes[i], nodes[j], 0.5, nullptr));
+      const double edge = direct_edge(i, j);
       if (edge <= 0.5) continue;
       const float a = pms[i].descriptor.features.extent[0];
       const float b = pms[j].descriptor.features.extent[0];

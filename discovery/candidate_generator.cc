@@ -219,8 +219,9 @@ void from_json(const nlohmann::json& j, PlaneSearchOptions& o) {
   RejectUnknownKeys(j,
                     {"smooth_angle_deg", "inlier_distance", "inlier_distance_per_m2",
                      "vertical_front_distance_per_m2", "min_plane_area", "min_plane_cells",
-                     "world_up", "camera_up_hint", "max_camera_tilt_deg", "orientation_tolerance_deg", "find_vertical",
-                     "hull_margin", "grazing_angle_deg", "min_support_spacing"},
+                     "world_up", "camera_up_hint", "max_camera_tilt_deg",
+                     "orientation_tolerance_deg", "find_vertical", "hull_margin",
+                     "grazing_angle_deg", "min_support_spacing"},
                     "planes");
   o.smooth_angle_deg = j.value("smooth_angle_deg", o.smooth_angle_deg);
   o.inlier_distance = j.value("inlier_distance", o.inlier_distance);
