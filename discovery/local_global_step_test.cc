@@ -107,17 +107,27 @@ Candidate StandingBox(uint64_t frame, uint32_t k, const Eigen::Vector3f& centre,
 }
 
 // Clusters of a foot seen in frames [0, 5) and a part seen in frames [first, first + 5) after
-// JoinHoveringParts: how many clusters come out.
+// JoinHoveringParts: how many clusters come out. The part is seen in its first `part_views`
+// frames only; in the first `board_views` of them the planes also hold a board right under
+// it, which it stands on.
 size_t ClustersAfterJoining(const Eigen::Vector3f& foot_centre, const Eigen::Vector3f& foot_size,
                             const Eigen::Vector3f& part_centre, const Eigen::Vector3f& part_size,
-                            uint64_t first = 0) {
+                            uint64_t first = 0, int board_views = 0, int part_views = 5) {
   std::vector<Candidate> candidates;
   std::vector<std::vector<uint32_t>> clusters(2);
   for (uint64_t f = 0; f < 5; ++f) {
     clusters[0].push_back(static_cast<uint32_t>(candidates.size()));
     candidates.push_back(StandingBox(f, 0, foot_centre, foot_size));
+    if (static_cast<int>(f) >= part_views) continue;
     clusters[1].push_back(static_cast<uint32_t>(candidates.size()));
-    candidates.push_back(StandingBox(first + f, 1, part_centre, part_size));
+    Candidate part = StandingBox(first + f, 1, part_centre, part_size);
+    if (static_cast<int>(f) < board_views) {
+      SupportPlane board;
+      board.normal = Eigen::Vector3f::UnitZ();
+      board.d = -(part_centre.z() - part_size.z() / 2);
+      part.support_planes.push_back(board);
+    }
+    candidates.push_back(std::move(part));
   }
   const auto joined = internal::JoinHoveringParts(candidates, clusters);
   size_t members = 0;
@@ -157,6 +167,23 @@ TEST(JoinHoveringParts, WhatRestsOnAnotherThingOrStandsBesideItStaysApart) {
   EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.0f, 0.0f, kTableZ + 0.3f}, {0.3f, 0.2f, 0.02f}), 2u);
   // Never seen in the same frames.
   EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize, 5), 2u);
+}
+
+TEST(JoinHoveringParts, WhatStandsOnABoardSomeViewsMissedStaysApartFromTheBookBeneath) {
+  // A bottle on a bookcase's board 30 cm above a book on the shelf below. Seen from about the
+  // board's height, the board is a plane in only some views; in the others the bottle seems to
+  // hover over the shelf, and the book looks like its foot.
+  const Eigen::Vector3f book_centre(0.0f, 0.0f, kTableZ + 0.015f);
+  const Eigen::Vector3f book_size(0.19f, 0.14f, 0.03f);
+  const Eigen::Vector3f bottle_centre(0.05f, 0.0f, kTableZ + 0.375f);
+  const Eigen::Vector3f bottle_size(0.07f, 0.07f, 0.15f);
+  EXPECT_EQ(ClustersAfterJoining(book_centre, book_size, bottle_centre, bottle_size, 0, 2), 2u);
+  EXPECT_EQ(ClustersAfterJoining(book_centre, book_size, bottle_centre, bottle_size, 0, 1), 2u);
+  // No view shows the board: nothing tells the bottle from a lamp's head ...
+  EXPECT_EQ(ClustersAfterJoining(book_centre, book_size, bottle_centre, bottle_size, 0, 0), 1u);
+  // ... unless it was seen in only two views, both of which could have missed the board.
+  EXPECT_EQ(ClustersAfterJoining(book_centre, book_size, bottle_centre, bottle_size, 0, 0, 2), 2u);
+  EXPECT_EQ(ClustersAfterJoining(book_centre, book_size, bottle_centre, bottle_size, 0, 0, 3), 1u);
 }
 
 TEST(LocalStep, JoinsALampsHeadToItsFootUnlessSwitchedOff) {

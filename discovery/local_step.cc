@@ -113,6 +113,8 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   constexpr float kMinGap = 0.02f;         // the foot ends this far below it: not touching
   constexpr float kMaxGap = 0.5f;          // ... and within Θsupport's reach
   constexpr float kMaxFootHeight = 0.03f;  // a foot is flat; what hovers is not
+  constexpr float kMaxTouchingShare = 0.1f;  // of its views on a support, at most this many touch it
+  constexpr size_t kMinHoveringViews = 3;    // ... of which two could both have missed the board
   const size_t n = clusters.size();
   if (n < 2) return clusters;
   std::vector<std::vector<Eigen::Vector3f>> world(candidates.size());
@@ -168,7 +170,13 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     part.radius = Quantile(distances, 0.9f);
     part.bottom = Median(bottoms);
     part.top = Median(tops);
-    part.hovers = 2 * bases.size() >= clusters[k].size() && !bases.empty() && Median(bases) >= kMinHover;
+    // Seen standing on a plane in more than a few views, it rests on a board that the other
+    // views' planes missed (seen edge-on, or from below): a lamp's head never touches one.
+    const size_t touching = static_cast<size_t>(
+        std::count_if(bases.begin(), bases.end(), [&](float b) { return b < kMinHover; }));
+    part.hovers = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews &&
+                  Median(bases) >= kMinHover &&
+                  static_cast<float>(touching) <= kMaxTouchingShare * static_cast<float>(bases.size());
   }
   auto shared_frames = [](const Part& a, const Part& b) {
     size_t shared = 0;
