@@ -18,6 +18,7 @@
 #include <set>
 #include <string>
 
+#include "absl/strings/str_cat.h"
 #include "dataset/open_dataset.h"
 #include "discovery/bound_expression.h"
 #include "discovery/registry.h"
@@ -86,7 +87,7 @@ int main(int argc, char** argv) {
     for (uint64_t id : o.partial_model_ids) object_of_pm[id] = o.id;
   }
   std::vector<uint32_t> gt(pms.size(), 0);
-  std::printf("PM\tindex\tid\tsequence\tcandidates\tpure\tgt\tobject\tcx\tcy\tcz\tex0\tex1\tex2\tobjectness\n");
+  std::printf("PM\tindex\tid\tsequence\tcandidates\tpure\tgt\tobject\tcx\tcy\tcz\tex0\tex1\tex2\tobjectness\tlabels\n");
   for (size_t i = 0; i < pms.size(); ++i) {
     std::map<uint32_t, size_t> on;
     size_t pure = 0;
@@ -103,14 +104,19 @@ int main(int argc, char** argv) {
         gt[i] = label;
       }
     }
+    // Every label among the pure members (label:count,...): a model that mixes objects.
+    std::string labels;
+    for (const auto& [label, n] : on) {
+      labels += absl::StrCat(labels.empty() ? "" : ",", label, ":", n);
+    }
     const auto& f = pms[i].descriptor.features;
-    std::printf("PM\t%zu\t%llx\t%llu\t%zu\t%zu\t%u\t%lld\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\n", i,
+    std::printf("PM\t%zu\t%llx\t%llu\t%zu\t%zu\t%u\t%lld\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%.3f\t%s\n", i,
                 static_cast<unsigned long long>(pms[i].id),
                 static_cast<unsigned long long>(pms[i].sequence_id), pms[i].candidate_ids.size(),
                 pure, gt[i],
                 object_of_pm.contains(pms[i].id) ? static_cast<long long>(object_of_pm[pms[i].id]) : -1LL,
                 f.centroid_world.x(), f.centroid_world.y(), f.centroid_world.z(), f.extent[0],
-                f.extent[1], f.extent[2], pms[i].descriptor.objectness);
+                f.extent[1], f.extent[2], pms[i].descriptor.objectness, labels.c_str());
   }
 
   auto theta = discovery::BoundExpression::Parse(options->global.expression,
