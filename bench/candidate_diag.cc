@@ -12,9 +12,12 @@
 // writes that frame's candidates and depth as images and prints its planes; with it,
 // DIAG_LABEL=ID prints where that label's pixels lie against each plane (a thin thing on a wall
 // either stands out of the plane's tolerance or not); DIAG_SUPPORT=1 prints the candidates'
-// heights over each plane. All to stderr. DIAG_HEIGHTMAP=K (with DIAG_DUMP) draws every pixel's
-// signed distance to the frame's plane K, within 3 cm, into /tmp/diag_height.png: a fit that
-// lies between a wall and a board on it shows both, one bluish and one reddish.
+// heights over each plane; DIAG_PLANES=1 prints every frame's planes in the world frame (WPLANE
+// rows), and DIAG_PLANEFILE=F, given those rows, each candidate's largest share of points on a
+// plane of another frame within 60 frames (ONPL rows). All to stderr. DIAG_HEIGHTMAP=K (with
+// DIAG_DUMP) draws every pixel's signed distance to the frame's plane K, within 3 cm, into
+// /tmp/diag_height.png: a fit that lies between a wall and a board on it shows both, one bluish
+// and one reddish.
 
 #include <algorithm>
 #include <cstdio>
@@ -89,6 +92,54 @@ int main(int argc, char** argv) {
     context.frame_id = frame.index;
     auto candidates = (*generator)->Generate(frame, (*dataset)->intrinsics(), context);
     if (!candidates.ok()) return 1;
+    if (const char* file = getenv("DIAG_PLANEFILE"); file != nullptr && frame.pose.has_value()) {
+      // For each candidate, the largest share of its points on a plane that another frame
+      // within 60 frames found (WPLANE rows of DIAG_PLANES): is it structure seen elsewhere?
+      struct WorldPlane {
+        float frame;
+        Eigen::Vector3f normal;
+        float d;
+      };
+      static const std::vector<WorldPlane> world_planes = [file] {
+        std::vector<WorldPlane> planes;
+        std::ifstream in(file);
+        std::string tag;
+        float f, nx, ny, nz, d, vertical, inliers;
+        while (in >> tag >> f >> nx >> ny >> nz >> d >> vertical >> inliers) {
+          planes.push_back({f, Eigen::Vector3f(nx, ny, nz), d});
+        }
+        return planes;
+      }();
+      const Eigen::Isometry3f pose = frame.pose->cast<float>();
+      const float here = static_cast<float>(frame.index);
+      for (const auto& c : *candidates) {
+        float best = 0.0f;
+        int best_frame = -1;
+        for (const WorldPlane& w : world_planes) {
+          if (w.frame == here || std::abs(w.frame - here) > 60.0f) continue;
+          size_t on = 0;
+          for (const auto& p : c.points_camera) {
+            on += std::abs(w.normal.dot(pose * p) + w.d) < 0.006f + 0.002f * p.z() * p.z();
+          }
+          const float share = static_cast<float>(on) / static_cast<float>(std::max<size_t>(1, c.points_camera.size()));
+          if (share > best) {
+            best = share;
+            best_frame = static_cast<int>(w.frame);
+          }
+        }
+        std::fprintf(stderr, "ONPL\t%llu\t%.3f\t%d\n", static_cast<unsigned long long>(c.id), best, best_frame);
+      }
+    }
+    if (getenv("DIAG_PLANES") != nullptr && !candidates->empty() && frame.pose.has_value()) {
+      // Each plane of the frame in the world frame: n . x + d = 0.
+      const Eigen::Isometry3f pose = frame.pose->cast<float>();
+      for (const auto& pl : candidates->front().support_planes) {
+        const Eigen::Vector3f n = pose.linear() * pl.normal;
+        std::fprintf(stderr, "WPLANE\t%llu\t%.3f\t%.3f\t%.3f\t%.3f\t%d\t%u\n",
+                     static_cast<unsigned long long>(frame.index), n.x(), n.y(), n.z(),
+                     pl.d - n.dot(pose.translation()), pl.vertical ? 1 : 0, pl.inliers);
+      }
+    }
     if (const char* dump = getenv("DIAG_DUMP"); dump != nullptr && std::to_string(frame.index) == dump) {
       // The colour image with each candidate tinted, and the depth, for a look.
       cv::Mat out = frame.color.clone();
