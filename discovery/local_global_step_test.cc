@@ -106,10 +106,9 @@ Candidate StandingBox(uint64_t frame, uint32_t k, const Eigen::Vector3f& centre,
   return c;
 }
 
-// Clusters of a foot seen in frames [0, 5) and a part seen in frames [first, first + 5) after
-// JoinHoveringParts: how many clusters come out. The part is seen in its first `part_views`
-// frames only; in the first `board_views` of them the planes also hold a board right under
-// it, which it stands on.
+// Clusters of a foot seen in frames [0, 5) and a part seen in frames [first, first +
+// part_views) after JoinHoveringParts: how many clusters come out. In the first `board_views`
+// of the part's frames the planes also hold a board right under it, which it stands on.
 size_t ClustersAfterJoining(const Eigen::Vector3f& foot_centre, const Eigen::Vector3f& foot_size,
                             const Eigen::Vector3f& part_centre, const Eigen::Vector3f& part_size,
                             uint64_t first = 0, int board_views = 0, int part_views = 5) {

@@ -73,9 +73,10 @@ namespace internal {
 // its pole above its foot.
 //   - A cluster hovers when at least half its candidates stand on a horizontal support of their
 //     frame (Θsupport's rule, SupportBase), the median height of their bases (5% quantile)
-//     above it is at least 5 cm, and at most a tenth of those bases lie under 5 cm: a thing
-//     that touches a plane in some views stands on a board that the other views missed (seen
-//     edge-on or from below), over what lies on the shelf beneath.
+//     above it is at least 5 cm, and at most a tenth of those bases lie under 5 cm, of three or
+//     more: a thing that touches a plane in some views stands on a board that the other views
+//     missed (seen edge-on or from below), over what lies on the shelf beneath, and two views
+//     may both have missed it.
 //   - Along up, a cluster's bottom is the median of its candidates' 5% quantiles, its top that
 //     of their 95% quantiles; its radius the 90% quantile of its points' distances across up
 //     from its centre.
