@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <random>
 
 #include "discovery/global_step.h"
@@ -359,6 +360,63 @@ TEST(GlobalStep, APartSeenAloneJoinsTheWholeWhateverItsColours) {
   auto appearance = GlobalOver(sequences, global);
   ASSERT_TRUE(appearance.ok()) << appearance.status();
   EXPECT_EQ(appearance->objects.size(), 3u);
+}
+
+TEST(GlobalStep, WhatLiesOnlyMostlyInsideAModelOfAnotherColourStaysApart) {
+  // A white can seen on one visit, and on another the model of a red calendar above it, which
+  // drifted and smeared in its sequence (its points fill a slab) and reaches down over most of
+  // the can. The part rule (`| static & static & static`) joins a model of another colour only
+  // when almost all of it lies inside: above 0.79 of Θstatic with app near 0. Squared, it took
+  // 0.71.
+  const Eigen::Vector3f slab_centre(0, 0, 1.0f), slab_size(0.3f, 0.25f, 0.12f);
+  const Eigen::Vector3f can_size(0.1f, 0.1f, 0.2f);
+  const GlobalStepOptions defaults;
+  auto local_theta = BoundExpression::Parse(kExpression, ConstraintRegistry::Builtin());
+  auto static_theta =
+      BoundExpression::Parse("static", ConstraintRegistry::Builtin(), defaults.constraint_options);
+  ASSERT_TRUE(local_theta.ok() && static_theta.ok());
+  auto sequences_at = [&](float below) {  // how far the can's top lies below the slab's top
+    std::vector<std::vector<Candidate>> sequences(2);
+    for (int f = 0; f < 3; ++f) {
+      Candidate slab = MakeCandidate(uint64_t(100 + f) << 12, 1, (100 + f) * 0.5, slab_centre,
+                                     slab_size, {200, 30, 30});
+      std::mt19937 rng(100 + f);
+      std::uniform_real_distribution<float> u(-0.5f, 0.5f);
+      for (Eigen::Vector3f& p : slab.points_world) {
+        p = slab_centre + Eigen::Vector3f(u(rng) * slab_size.x(), u(rng) * slab_size.y(), u(rng) * slab_size.z());
+      }
+      slab.points_camera = slab.points_world;
+      ComputeFeatures(slab, FeatureOptions::Local());
+      sequences[0].push_back(std::move(slab));
+      const Eigen::Vector3f can_centre(0.0f, 0.0f, slab_centre.z() + 0.5f * (slab_size.z() - can_size.z()) - below);
+      sequences[1].push_back(MakeCandidate(uint64_t(200 + f) << 12, 2, (200 + f) * 0.5, can_centre,
+                                           can_size, {235, 235, 235}));
+    }
+    return sequences;
+  };
+  // Where the can reaches out of the slab so far that Θstatic lies between 0.71 and 0.79:
+  // squared it passes 0.5, cubed not.
+  std::optional<float> below;
+  for (float dz = 0.0f; dz < 0.2f && !below; dz += 0.002f) {
+    std::vector<PartialModel> models;
+    for (const auto& candidates : sequences_at(dz)) {
+      auto local = RunLocalStep(candidates, *local_theta, LocalStepOptions{}, defaults.Features());
+      ASSERT_TRUE(local.ok()) << local.status();
+      ASSERT_EQ(local->partial_models.size(), 1u);
+      models.push_back(std::move(local->partial_models[0]));
+    }
+    const double s = static_theta->EdgeProbability(models[0].descriptor, models[1].descriptor, 0.0, nullptr);
+    if (s * s > 0.52 && s * s * s < 0.48) below = dz;
+  }
+  ASSERT_TRUE(below.has_value()) << "no height puts Θstatic between 0.72 and 0.78";
+  auto result = GlobalOver(sequences_at(*below), defaults);
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_EQ(result->objects.size(), 2u) << "the can " << *below << " m lower";
+  GlobalStepOptions squared;
+  squared.expression = "objectness & static & size & shape & (app & shape3d | static & static)";
+  auto old_rule = GlobalOver(sequences_at(*below), squared);
+  ASSERT_TRUE(old_rule.ok()) << old_rule.status();
+  EXPECT_EQ(old_rule->objects.size(), 1u) << "squared, the can joins the calendar";
 }
 
 TEST(GlobalStep, BlockingLooksOnlyWithinStaticsReachAndFindsTheSameObjects) {

@@ -189,7 +189,7 @@ TEST(CliRun, PrintConfigShowsThePapersDefaults) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto config = nlohmann::json::parse(r.out);
   EXPECT_EQ(config["local"]["expression"], "motion & seq & support & static & size & shape & app & shape3d");
-  EXPECT_EQ(config["global"]["expression"], "objectness & static & size & shape & (app & shape3d | static & static)");
+  EXPECT_EQ(config["global"]["expression"], "objectness & static & size & shape & (app & shape3d | static & static & static)");
   EXPECT_EQ(config["motion"]["max_sequence_length"], 50);
   EXPECT_EQ(config["local"]["csg"]["p_min"], 0.5);
   EXPECT_EQ(config["global"]["constraint_options"]["app"]["bins"], 10);
