@@ -93,8 +93,9 @@ int main(int argc, char** argv) {
     auto candidates = (*generator)->Generate(frame, (*dataset)->intrinsics(), context);
     if (!candidates.ok()) return 1;
     if (const char* file = getenv("DIAG_PLANEFILE"); file != nullptr && frame.pose.has_value()) {
-      // For each candidate, the largest share of its points on a plane that another frame
-      // within 60 frames found (WPLANE rows of DIAG_PLANES): is it structure seen elsewhere?
+      // For each candidate, the largest share of its points within 0.006 + 0.002 z² m of a plane
+      // that another frame within 60 frames found (WPLANE rows of DIAG_PLANES): is it structure
+      // seen elsewhere?
       struct WorldPlane {
         float frame;
         Eigen::Vector3f normal;
