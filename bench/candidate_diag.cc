@@ -33,6 +33,7 @@
 #include "dataset/open_dataset.h"
 #include "discovery/candidate_generator.h"
 #include "discovery/features.h"
+#include "discovery/rgbd_cells.h"
 
 int main(int argc, char** argv) {
   using namespace lrod;
@@ -114,13 +115,19 @@ int main(int argc, char** argv) {
       const Eigen::Isometry3f pose = frame.pose->cast<float>();
       const float here = static_cast<float>(frame.index);
       for (const auto& c : *candidates) {
+        std::vector<Eigen::Vector3f> world;
+        std::vector<float> tolerance;
+        for (const auto& p : c.points_camera) {
+          world.push_back(pose * p);
+          tolerance.push_back(discovery::internal::PlaneTolerance(0.006f, 0.002f, p.z()));
+        }
         float best = 0.0f;
         int best_frame = -1;
         for (const WorldPlane& w : world_planes) {
           if (w.frame == here || std::abs(w.frame - here) > 60.0f) continue;
           size_t on = 0;
-          for (const auto& p : c.points_camera) {
-            on += std::abs(w.normal.dot(pose * p) + w.d) < 0.006f + 0.002f * p.z() * p.z();
+          for (size_t i = 0; i < world.size(); ++i) {
+            on += std::abs(w.normal.dot(world[i]) + w.d) < tolerance[i];
           }
           const float share = static_cast<float>(on) / static_cast<float>(std::max<size_t>(1, c.points_camera.size()));
           if (share > best) {
