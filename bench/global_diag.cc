@@ -3,8 +3,9 @@
 // lie on, and prints (1) one row per partial model and (2) for every pair of partial models of
 // one object that ended in different objects, each conjunct of Θglobal's edge probability and
 // the gap between their boxes — which constraint kept the revisits apart, and (3) every kept
-// partial model that Θglobal's edge part would join to one dropped by its node part (a part of
-// something too large, or an object beside dropped junk), and (4) every pair of partial models
+// partial model that Θglobal's edge part would join to one dropped by its node part and left
+// out of every object (GlobalStepOptions::join_dropped_p_min: its edges were weaker, or tied it
+// to two objects), and (4) every pair of partial models
 // on different ground-truth objects that Θglobal joined directly, with each conjunct's value
 // (the edges that merged two objects), and (5) the same for pairs of one object (RIGHT_EDGE).
 // Rows start with PM, PAIR, NEAR_DROPPED, WRONG_EDGE and RIGHT_EDGE;
@@ -172,7 +173,8 @@ int main(int argc, char** argv) {
   for (const auto& [name, n] : first_failure) std::printf("FIRST_FAIL\t%s\t%d\n", name.c_str(), n);
 
   // (3) Kept partial models that Θglobal's edge part would join to a dropped one (it failed the
-  // node part): parts of something dropped, or objects overlapping dropped junk.
+  // node part) that joined no object: parts of something dropped, or objects beside dropped
+  // junk.
   std::printf("NEAR_DROPPED\tdropped\tkept\tgt_dropped\tgt_kept\tobject_kept\tcandidates_kept\tedge\n");
   for (size_t d = 0; d < pms.size(); ++d) {
     if (object_of_pm.contains(pms[d].id) || theta->NodeProbability(nodes[d], 0.5, nullptr) > 0.5) continue;

@@ -1,6 +1,7 @@
 #include "discovery/global_step.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -44,6 +45,10 @@ absl::Status GlobalStepOptions::Validate() const {
   }
   if (min_object_candidates < 1) {
     return absl::InvalidArgumentError("global.min_object_candidates must be >= 1");
+  }
+  if (!(join_dropped_p_min >= 0.0 && join_dropped_p_min <= 1.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("global.join_dropped_p_min must lie in [0, 1], got ", join_dropped_p_min));
   }
   if (threads < 0) return absl::InvalidArgumentError(absl::StrCat("global.threads must be >= 0, got ", threads));
   if (const int bins = AppBins(constraint_options); bins != 6 && bins != 10) {
@@ -92,6 +97,7 @@ void to_json(nlohmann::json& j, const GlobalStepOptions& o) {
        {"blocking_max_color_distance", o.blocking_max_color_distance},
        {"blocking_near_distance", o.blocking_near_distance},
        {"min_object_candidates", o.min_object_candidates},
+       {"join_dropped_p_min", o.join_dropped_p_min},
        {"threads", o.threads}};
 }
 
@@ -112,6 +118,7 @@ void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
   o.blocking_max_color_distance = j.value("blocking_max_color_distance", o.blocking_max_color_distance);
   o.blocking_near_distance = j.value("blocking_near_distance", o.blocking_near_distance);
   o.min_object_candidates = j.value("min_object_candidates", o.min_object_candidates);
+  o.join_dropped_p_min = j.value("join_dropped_p_min", o.join_dropped_p_min);
   o.threads = j.value("threads", o.threads);
 }
 
@@ -194,6 +201,54 @@ std::vector<std::pair<uint32_t, uint32_t>> PairsWithinBoxMargin(const std::vecto
     }
   }
   return pairs;
+}
+
+// Each node that failed Θglobal's node part (not in `graph`) joins the one cluster holding a
+// node that Θ0 pairs it with and whose edge with it has every edge conjunct of Θglobal above
+// p_min (GlobalStepOptions::join_dropped_p_min); a node such edges tie to two clusters stays
+// out. Clusters stay ascending and ordered by their smallest index.
+void JoinDroppedPartialModels(const std::vector<Candidate>& nodes, const Csg& theta0, const Csg& graph,
+                              const BoundExpression& theta, double p_min,
+                              std::vector<std::vector<uint32_t>>& clusters, ConstraintCounters* counters) {
+  const size_t n = nodes.size();
+  std::vector<uint8_t> kept(n, 0);
+  for (uint32_t i : graph.nodes) kept[i] = 1;
+  std::vector<int64_t> cluster_of(n, -1);
+  for (size_t c = 0; c < clusters.size(); ++c) {
+    for (uint32_t i : clusters[c]) cluster_of[i] = static_cast<int64_t>(c);
+  }
+  std::vector<BoundExpression> edge_conjuncts;
+  for (BoundExpression& c : theta.Conjuncts()) {
+    if (c.has_edge_part()) edge_conjuncts.push_back(std::move(c));
+  }
+  auto passes = [&](uint32_t a, uint32_t b) {
+    for (const BoundExpression& c : edge_conjuncts) {
+      if (!(c.EdgeProbability(nodes[a], nodes[b], p_min, counters) > p_min)) return false;
+    }
+    return true;
+  };
+  // Per dropped node: the first two clusters it would join (a second one means it stays out).
+  std::vector<std::array<int64_t, 2>> joins(n, {-1, -1});
+  for (const CsgEdge& e : theta0.edges) {
+    if (kept[e.a] == kept[e.b]) continue;
+    const uint32_t dropped = kept[e.a] ? e.b : e.a;
+    const int64_t cluster = cluster_of[kept[e.a] ? e.a : e.b];
+    std::array<int64_t, 2>& j = joins[dropped];
+    if (cluster < 0 || j[1] >= 0 || j[0] == cluster) continue;
+    if (!passes(e.a, e.b)) continue;
+    (j[0] < 0 ? j[0] : j[1]) = cluster;
+  }
+  bool joined = false;
+  for (uint32_t d = 0; d < n; ++d) {
+    if (joins[d][0] >= 0 && joins[d][1] < 0) {
+      clusters[joins[d][0]].push_back(d);
+      joined = true;
+    }
+  }
+  if (!joined) return;
+  for (std::vector<uint32_t>& cluster : clusters) std::sort(cluster.begin(), cluster.end());
+  std::sort(clusters.begin(), clusters.end(),
+            [](const std::vector<uint32_t>& x, const std::vector<uint32_t>& y) { return x.front() < y.front(); });
 }
 
 // Blocking, the object CSG and its clusters over `nodes` (one per partial model, in order).
@@ -287,6 +342,10 @@ absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
   // Partial models that fail Θglobal's node part are dropped, as Algorithm 2 drops nodes.
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,
                         ClusterCsg(graph, options.clustering));
+  if (options.join_dropped_p_min < 1.0) {
+    JoinDroppedPartialModels(nodes, theta0, graph, theta, options.join_dropped_p_min, clusters,
+                             &result.counters);
+  }
   for (std::vector<uint32_t>& cluster : clusters) {
     size_t candidates = 0;
     for (uint32_t i : cluster) candidates += partial_models[i].candidate_ids.size();

@@ -85,6 +85,14 @@ struct GlobalStepOptions {
   double blocking_near_distance = 0.05;
   // Objects made of fewer candidates are not stored. Default 2. Must be >= 1.
   int min_object_candidates = 2;
+  // A partial model that fails Θglobal's node part (a view of an object seen against clutter
+  // scores a low objectness) still joins an object when some partial model of that object, and
+  // of no other, is paired with it by the blocking and has every edge conjunct of Θglobal above
+  // this probability. It never joins two objects and never makes one. Default 0.9, stricter
+  // than csg.p_min: on the simulated office (seeds 1-5) 0.5 also grew objects by views whose
+  // candidates were mostly background, 0.9 found a box seen from the front and the side
+  // (BENCHMARKS.md, session 20). In [0, 1]; 1 turns it off.
+  double join_dropped_p_min = 0.9;
   // Threads for the object CSG's edges and for building object models; 0 = every core. The
   // objects are the same for any count. Default 0. Must be >= 0.
   int threads = 0;

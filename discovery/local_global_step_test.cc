@@ -646,6 +646,56 @@ TEST(GlobalStep, PartialModelsOfSurfacePatchesMakeNoObject) {
   EXPECT_EQ(result->counters.node["objectness"].rejections, 3u);
 }
 
+TEST(GlobalStep, APartialModelThatFailsTheNodePartJoinsTheObjectItsEdgesAccept) {
+  GlobalStepOptions global;
+  std::vector<PartialModel> partials = ThreeVisits(global);
+  // The red box's second visit scored like a patch of a larger surface (seen against clutter).
+  for (PartialModel& p : partials) {
+    if (p.sequence_id == 2 && !(p.id & 1)) p.descriptor.objectness = 0.3f;
+  }
+  auto theta = BoundExpression::Parse(global.expression, ConstraintRegistry::Builtin(),
+                                      global.constraint_options);
+  ASSERT_TRUE(theta.ok());
+  auto joined = RunGlobalStep(partials, *theta, global);
+  ASSERT_TRUE(joined.ok()) << joined.status();
+  ASSERT_EQ(joined->objects.size(), 2u);
+  EXPECT_EQ(joined->objects[0].sequence_ids, (std::vector<uint64_t>{1, 2, 3}));  // red
+  EXPECT_EQ(joined->objects[0].candidate_ids.size(), 9u);
+  EXPECT_EQ(joined->objects[1].sequence_ids, (std::vector<uint64_t>{1, 2, 3}));  // blue
+  EXPECT_EQ(joined->counters.node["objectness"].rejections, 1u);
+  global.join_dropped_p_min = 1.0;  // off
+  auto apart = RunGlobalStep(partials, *theta, global);
+  ASSERT_TRUE(apart.ok()) << apart.status();
+  ASSERT_EQ(apart->objects.size(), 2u);
+  EXPECT_EQ(apart->objects[0].sequence_ids, (std::vector<uint64_t>{1, 3}));
+  EXPECT_EQ(apart->objects[0].candidate_ids.size(), 6u);
+}
+
+TEST(GlobalStep, APartialModelThatFailsTheNodePartAndTouchesTwoObjectsJoinsNeither) {
+  // Two red boxes 3 cm apart, and a slab that fills the gap between them and failed
+  // objectness: Θstatic (one 2 cm cell of slack) puts more than half of the slab at each box
+  // (0.53 and 0.82), and only a boundary layer of either box at the other. Joining it to one
+  // would pick between two objects.
+  const Eigen::Vector3f size(0.2f, 0.12f, 0.15f), piece(0.03f, 0.12f, 0.15f);
+  std::vector<Candidate> pieces = OneBoxSequence(3, 3, {0.115f, 0, 0.8f}, piece);
+  for (Candidate& c : pieces) c.objectness = 0.3f;
+  const std::vector<std::vector<Candidate>> sequences = {
+      OneBoxSequence(1, 3, {0, 0, 0.8f}, size), OneBoxSequence(2, 3, {0.23f, 0, 0.8f}, size), pieces};
+  GlobalStepOptions global;
+  global.expression = "objectness & static";
+  global.join_dropped_p_min = 0.5;
+  auto result = GlobalOver(sequences, global);
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->objects.size(), 2u);
+  EXPECT_EQ(result->objects[0].sequence_ids, (std::vector<uint64_t>{1}));
+  EXPECT_EQ(result->objects[1].sequence_ids, (std::vector<uint64_t>{2}));
+  // With only the right box there, the slab joins it.
+  auto one = GlobalOver({sequences[1], sequences[2]}, global);
+  ASSERT_TRUE(one.ok()) << one.status();
+  ASSERT_EQ(one->objects.size(), 1u);
+  EXPECT_EQ(one->objects[0].sequence_ids, (std::vector<uint64_t>{2, 3}));
+}
+
 TEST(GlobalStepOptions, ConstraintOptionsInJsonMergeIntoTheDefaults) {
   const nlohmann::json j = {{"constraint_options", {{"objectness", {{"min_objectness", 0.7}}},
                                                     {"static", {{"tolerance_voxels", 2}}},
@@ -677,6 +727,23 @@ TEST(GlobalStepOptions, SizeKeepsAWholeMonitorButNoCounterFront) {
   EXPECT_GE(size->NodeProbability(model_of_length(0.545f), p_min, nullptr), p_min);
   // A microwave's whole front, or a piece of a counter, stays out.
   EXPECT_LT(size->NodeProbability(model_of_length(0.6f), p_min, nullptr), p_min);
+}
+
+TEST(GlobalStepOptions, JoinDroppedPMinLiesInTheUnitIntervalAndRoundTrips) {
+  GlobalStepOptions global;
+  EXPECT_DOUBLE_EQ(global.join_dropped_p_min, 0.9);
+  global.join_dropped_p_min = 1.5;
+  const absl::Status s = global.Validate();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("global.join_dropped_p_min must lie in [0, 1], got 1.5"), std::string::npos)
+      << s.message();
+  global.join_dropped_p_min = 1.0;
+  EXPECT_TRUE(global.Validate().ok());
+  const nlohmann::json j = global;
+  EXPECT_DOUBLE_EQ(j.at("join_dropped_p_min").get<double>(), 1.0);
+  GlobalStepOptions back;
+  from_json(nlohmann::json{{"join_dropped_p_min", 0.75}}, back);
+  EXPECT_DOUBLE_EQ(back.join_dropped_p_min, 0.75);
 }
 
 TEST(GlobalStepOptions, RefusesAnAppBinCountWithoutACachedHistogram) {
