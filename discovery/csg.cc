@@ -291,6 +291,24 @@ Csg BuildCsgCascadeFromComplete(std::span<const Candidate> candidates,
   return g;
 }
 
+EdgeCascade::EdgeCascade(std::span<const BoundExpression> conjuncts, const CsgOptions& options)
+    : options_(options) {
+  for (auto& t : OrderedTerms(conjuncts, options, /*node_part=*/false)) {
+    terms_.push_back({std::move(t.expr), std::move(t.label)});
+  }
+}
+
+bool EdgeCascade::Survives(const Candidate& a, const Candidate& b, ConstraintCounters* counters) const {
+  double weight = 1.0;
+  for (const Term& t : terms_) {
+    const double p = t.expr.EdgeProbability(a, b, options_.p_min, nullptr);
+    const bool kept = discovery::Survives(p, &weight, options_);
+    if (counters != nullptr) CountDecision(counters->edge, t.label, kept);
+    if (!kept) return false;
+  }
+  return true;
+}
+
 Csg SequenceGraph(std::span<const Candidate> candidates, ConstraintCounters* counters) {
   Csg g;
   g.num_candidates = candidates.size();

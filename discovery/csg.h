@@ -104,6 +104,23 @@ Csg BuildCsgCascadeFromComplete(std::span<const Candidate> candidates,
                                 std::span<const BoundExpression> conjuncts,
                                 const CsgOptions& options, ConstraintCounters* counters);
 
+// Lines 10-17 of Algorithm 2 for pairs outside a graph: the edge parts of `conjuncts` in the
+// options' order, each decision taken and counted as BuildCsgCascade takes and counts it.
+class EdgeCascade {
+ public:
+  EdgeCascade(std::span<const BoundExpression> conjuncts, const CsgOptions& options);
+  // Whether the edge between a and b survives every conjunct.
+  bool Survives(const Candidate& a, const Candidate& b, ConstraintCounters* counters) const;
+
+ private:
+  struct Term {
+    BoundExpression expr;
+    std::string label;
+  };
+  std::vector<Term> terms_;
+  CsgOptions options_;
+};
+
 // Θ0 = Θmotion ∧ Θseq without pairwise evaluation: nodes are the candidates whose frame the
 // motion filter kept; edges join every two nodes with the same sequence id. Counts `motion` once
 // per candidate and `seq` once per pair inside a sequence.

@@ -283,6 +283,47 @@ TEST(Algorithm2Property, EachFactorEqualsAlgorithm1ForHardConstraints) {
                   BuildCsgCascade(candidates, Csg::Complete(40), *theta, each, nullptr), "hard");
 }
 
+TEST(EdgeCascadeProperty, DecidesAndCountsEachPairAsTheCascadeOverTheGraph) {
+  std::mt19937 rng(20261221);
+  size_t compared = 0, rejected = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    ConstraintRegistry r;
+    RegisterRandomConstraints(r, rng, 5);
+    std::string text = "f0";
+    for (int k = 1; k < 5; ++k) text += (rng() % 3 == 0 ? " | f" : " & f") + std::to_string(k);
+    auto rest = BoundExpression::Parse(text, r);
+    ASSERT_TRUE(rest.ok()) << rest.status();
+    CsgOptions options;
+    if (trial % 2 == 1) options.cascade_rule = CsgOptions::CascadeRule::kEachFactor;
+    options.p_min = trial % 3 == 0 ? 0.9 : 0.5;
+    const auto candidates = MakeCandidates(12);
+    const Csg theta0 = Csg::Complete(candidates.size());
+    ConstraintCounters graph_counters;
+    const Csg g = BuildCsgCascade(candidates, theta0, *rest, options, &graph_counters);
+    // The cascade looks at the edges whose ends survived the node conjuncts.
+    std::vector<uint8_t> kept(candidates.size(), 0);
+    for (uint32_t i : g.nodes) kept[i] = 1;
+    const EdgeCascade cascade(rest->Conjuncts(), options);
+    ConstraintCounters pair_counters;
+    std::vector<std::pair<uint32_t, uint32_t>> survived;
+    for (const CsgEdge& e : theta0.edges) {
+      if (!kept[e.a] || !kept[e.b]) continue;
+      ++compared;
+      if (cascade.Survives(candidates[e.a], candidates[e.b], &pair_counters)) {
+        survived.push_back({e.a, e.b});
+      } else {
+        ++rejected;
+      }
+    }
+    std::vector<std::pair<uint32_t, uint32_t>> expected;
+    for (const CsgEdge& e : g.edges) expected.push_back({e.a, e.b});
+    EXPECT_EQ(survived, expected) << text << " trial " << trial;
+    EXPECT_EQ(pair_counters.edge, graph_counters.edge) << text << " trial " << trial;
+  }
+  EXPECT_GT(rejected, 0u);
+  EXPECT_GT(compared, rejected);
+}
+
 TEST(SequenceGraph, JoinsKeptCandidatesOfTheSameSequenceOnly) {
   auto candidates = MakeCandidates(7, /*per_sequence=*/3);  // sequences {0,1,2} {3,4,5} {6}
   candidates[1].frame_kept = false;

@@ -204,11 +204,11 @@ std::vector<std::pair<uint32_t, uint32_t>> PairsWithinBoxMargin(const std::vecto
 }
 
 // Each node that failed Θglobal's node part (not in `graph`) joins the one cluster holding a
-// node that Θ0 pairs it with and whose edge with it has every edge conjunct of Θglobal above
-// p_min (GlobalStepOptions::join_dropped_p_min); a node such edges tie to two clusters stays
-// out. Clusters stay ascending and ordered by their smallest index.
+// node that Θ0 pairs it with and whose edge with it survives Θglobal's edge conjuncts as the
+// CSG decides, at p_min = GlobalStepOptions::join_dropped_p_min; a node such edges tie to two
+// clusters stays out. Clusters stay ascending and ordered by their smallest index.
 void JoinDroppedPartialModels(const std::vector<Candidate>& nodes, const Csg& theta0, const Csg& graph,
-                              const BoundExpression& theta, double p_min,
+                              const BoundExpression& theta, CsgOptions csg, double p_min,
                               std::vector<std::vector<uint32_t>>& clusters, ConstraintCounters* counters) {
   const size_t n = nodes.size();
   std::vector<uint8_t> kept(n, 0);
@@ -217,16 +217,8 @@ void JoinDroppedPartialModels(const std::vector<Candidate>& nodes, const Csg& th
   for (size_t c = 0; c < clusters.size(); ++c) {
     for (uint32_t i : clusters[c]) cluster_of[i] = static_cast<int64_t>(c);
   }
-  std::vector<BoundExpression> edge_conjuncts;
-  for (BoundExpression& c : theta.Conjuncts()) {
-    if (c.has_edge_part()) edge_conjuncts.push_back(std::move(c));
-  }
-  auto passes = [&](uint32_t a, uint32_t b) {
-    for (const BoundExpression& c : edge_conjuncts) {
-      if (!(c.EdgeProbability(nodes[a], nodes[b], p_min, counters) > p_min)) return false;
-    }
-    return true;
-  };
+  csg.p_min = p_min;
+  const EdgeCascade cascade(theta.Conjuncts(), csg);
   // Per dropped node: the first two clusters it would join (a second one means it stays out).
   std::vector<std::array<int64_t, 2>> joins(n, {-1, -1});
   for (const CsgEdge& e : theta0.edges) {
@@ -235,7 +227,7 @@ void JoinDroppedPartialModels(const std::vector<Candidate>& nodes, const Csg& th
     const int64_t cluster = cluster_of[kept[e.a] ? e.a : e.b];
     std::array<int64_t, 2>& j = joins[dropped];
     if (cluster < 0 || j[1] >= 0 || j[0] == cluster) continue;
-    if (!passes(e.a, e.b)) continue;
+    if (!cascade.Survives(nodes[e.a], nodes[e.b], counters)) continue;
     (j[0] < 0 ? j[0] : j[1]) = cluster;
   }
   bool joined = false;
@@ -343,8 +335,8 @@ absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,
                         ClusterCsg(graph, options.clustering));
   if (options.join_dropped_p_min < 1.0) {
-    JoinDroppedPartialModels(nodes, theta0, graph, theta, options.join_dropped_p_min, clusters,
-                             &result.counters);
+    JoinDroppedPartialModels(nodes, theta0, graph, theta, options.csg, options.join_dropped_p_min,
+                             clusters, &result.counters);
   }
   for (std::vector<uint32_t>& cluster : clusters) {
     size_t candidates = 0;

@@ -87,8 +87,9 @@ struct GlobalStepOptions {
   int min_object_candidates = 2;
   // A partial model that fails Θglobal's node part (a view of an object seen against clutter
   // scores a low objectness) still joins an object when some partial model of that object, and
-  // of no other, is paired with it by the blocking and has every edge conjunct of Θglobal above
-  // this probability. It never joins two objects and never makes one. Default 0.9, stricter
+  // of no other, is paired with it by the blocking and their edge survives Θglobal's edge
+  // conjuncts at this p_min (under csg's cascade rule; the default each-factor rule asks every
+  // conjunct to exceed it). It never joins two objects and never makes one. Default 0.9, stricter
   // than csg.p_min: on the simulated office (seeds 1-5) 0.5 also grew objects by views whose
   // candidates were mostly background, 0.9 found a box seen from the front and the side
   // (BENCHMARKS.md, session 20). In [0, 1]; 1 turns it off.
