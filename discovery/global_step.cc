@@ -204,11 +204,11 @@ std::vector<std::pair<uint32_t, uint32_t>> PairsWithinBoxMargin(const std::vecto
 }
 
 // Each node that failed Θglobal's node part (not in `graph`) joins the one cluster holding a
-// node that Θ0 pairs it with and whose edge with it survives Θglobal's edge conjuncts as the
-// CSG decides, at p_min = GlobalStepOptions::join_dropped_p_min; a node such edges tie to two
+// node that Θ0 pairs it with and whose edge with it survives Θglobal's edge conjuncts as `csg`
+// decides (its p_min: GlobalStepOptions::join_dropped_p_min); a node such edges tie to two
 // clusters stays out. Clusters stay ascending and ordered by their smallest index.
 void JoinDroppedPartialModels(const std::vector<Candidate>& nodes, const Csg& theta0, const Csg& graph,
-                              const BoundExpression& theta, CsgOptions csg, double p_min,
+                              const BoundExpression& theta, const CsgOptions& csg,
                               std::vector<std::vector<uint32_t>>& clusters, ConstraintCounters* counters) {
   const size_t n = nodes.size();
   std::vector<uint8_t> kept(n, 0);
@@ -217,7 +217,6 @@ void JoinDroppedPartialModels(const std::vector<Candidate>& nodes, const Csg& th
   for (size_t c = 0; c < clusters.size(); ++c) {
     for (uint32_t i : clusters[c]) cluster_of[i] = static_cast<int64_t>(c);
   }
-  csg.p_min = p_min;
   const EdgeCascade cascade(theta.Conjuncts(), csg);
   // Per dropped node: the first two clusters it would join (a second one means it stays out).
   std::vector<std::array<int64_t, 2>> joins(n, {-1, -1});
@@ -331,12 +330,14 @@ absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
   csg.skip_connected = options.clustering.method == "components";
   const Csg graph = BuildCsgCascade(nodes, theta0, theta, csg, &result.counters);
   result.csg_edges = graph.num_edges();
-  // Partial models that fail Θglobal's node part are dropped, as Algorithm 2 drops nodes.
+  // Partial models that fail Θglobal's node part are dropped, as Algorithm 2 drops nodes; those
+  // whose edges tie them to one object with confidence join it afterwards.
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,
                         ClusterCsg(graph, options.clustering));
   if (options.join_dropped_p_min < 1.0) {
-    JoinDroppedPartialModels(nodes, theta0, graph, theta, options.csg, options.join_dropped_p_min,
-                             clusters, &result.counters);
+    CsgOptions join = options.csg;
+    join.p_min = options.join_dropped_p_min;
+    JoinDroppedPartialModels(nodes, theta0, graph, theta, join, clusters, &result.counters);
   }
   for (std::vector<uint32_t>& cluster : clusters) {
     size_t candidates = 0;

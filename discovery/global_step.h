@@ -89,10 +89,11 @@ struct GlobalStepOptions {
   // scores a low objectness) still joins an object when some partial model of that object, and
   // of no other, is paired with it by the blocking and their edge survives Θglobal's edge
   // conjuncts at this p_min (under csg's cascade rule; the default each-factor rule asks every
-  // conjunct to exceed it). It never joins two objects and never makes one. Default 0.9, stricter
-  // than csg.p_min: on the simulated office (seeds 1-5) 0.5 also grew objects by views whose
-  // candidates were mostly background, 0.9 found a box seen from the front and the side
-  // (BENCHMARKS.md, session 20). In [0, 1]; 1 turns it off.
+  // conjunct to exceed it). It never joins two objects and never makes one. Default 0.9,
+  // stricter than csg.p_min: at 0.5 the model of the simulated kitchen's calendar (seed 1)
+  // took in a view of mostly background and failed candidate purity; at 0.9 office seed 5's
+  // blue box is found through a third view of its front (BENCHMARKS.md, session 20). In
+  // [0, 1]; 1 turns it off.
   double join_dropped_p_min = 0.9;
   // Threads for the object CSG's edges and for building object models; 0 = every core. The
   // objects are the same for any count. Default 0. Must be >= 0.
