@@ -1253,6 +1253,12 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   LROD_ASSIGN_OR_RETURN(discovery::GlobalClustering clustering,
                         discovery::ClusterPartialModelsMovingFeatures(partials, theta, options.global));
   const auto clustered = std::chrono::steady_clock::now();
+  for (const discovery::SequenceShift& shift : clustering.sequence_shifts) {
+    spdlog::info("job {}: sequence {:x} lies {:.2f} {:.2f} {:.2f} m off earlier visits (drift): shifted, {} of "
+                 "its partial models lie on earlier ones ({} unshifted)",
+                 job_id, shift.sequence_id, shift.metres.x(), shift.metres.y(), shift.metres.z(), shift.supported,
+                 shift.supported_unshifted);
+  }
   std::map<uint64_t, const discovery::PartialModel*> partial_by_id;
   for (const auto& p : partials) partial_by_id[p.id] = &p;
   // One object per cluster, its partial models' points read from the store when it is built:
@@ -1281,6 +1287,9 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
                                               model->size(), " points, its stored descriptor says ",
                                               model_points[i]));
     }
+    // Merged where the global step's sequence alignment put it, as RunGlobalStep does.
+    discovery::ShiftPoints(discovery::ShiftOfSequence(clustering.sequence_shifts, partials[i].sequence_id),
+                           model->points);
     return model;
   };
   // The members' points are read and merged one at a time (ModelMerger), so a cluster holds its

@@ -620,6 +620,33 @@ size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> t
   return near;
 }
 
+double OccupancyOverlap(std::span<const uint64_t> a, std::span<const uint64_t> b, int tolerance) {
+  const size_t smaller = std::min(a.size(), b.size());
+  if (smaller == 0) return 0.0;
+  size_t near = 0;
+  if (tolerance <= 0) {
+    near = CountCommonKeys(a, b);
+  } else if (a.size() != b.size()) {
+    near = a.size() < b.size() ? CountKeysNear(a, b, tolerance) : CountKeysNear(b, a, tolerance);
+  } else {
+    near = std::max(CountKeysNear(a, b, tolerance), CountKeysNear(b, a, tolerance));
+  }
+  return static_cast<double>(near) / static_cast<double>(smaller);
+}
+
+Eigen::Vector3i OccupancyCell(uint64_t key) {
+  auto coordinate = [](uint64_t bits) { return static_cast<int>(static_cast<int64_t>(bits & kCellMask) - kCellOffset); };
+  return {coordinate(key >> 42), coordinate(key >> 21), coordinate(key)};
+}
+
+void ShiftOccupancyKeys(const Eigen::Vector3i& shift, std::vector<uint64_t>& keys) {
+  auto pack = [](int64_t c) { return static_cast<uint64_t>(c + kCellOffset) & kCellMask; };
+  for (uint64_t& key : keys) {
+    const Eigen::Vector3i cell = OccupancyCell(key) + shift;
+    key = (pack(cell.x()) << 42) | (pack(cell.y()) << 21) | pack(cell.z());
+  }
+}
+
 FpfhSet ComputeFpfh(std::span<const Eigen::Vector3f> points, const Eigen::Vector3f& viewpoint,
                     const FpfhOptions& options) {
   FpfhSet result;

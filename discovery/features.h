@@ -164,6 +164,16 @@ size_t CountCommonKeys(std::span<const uint64_t> a, std::span<const uint64_t> b)
 // Number of keys of `from` with a key of `to` (both sorted unique) at most `tolerance` cells
 // away on every axis (Chebyshev distance); tolerance 0 is CountCommonKeys. tolerance in [0, 3].
 size_t CountKeysNear(std::span<const uint64_t> from, std::span<const uint64_t> to, int tolerance);
+// Θstatic's overlap of two occupancy key sets: the share of the smaller set's cells with a cell
+// of the other within `tolerance` cells (of equal sizes, the larger share of either way). 0 when
+// one is empty.
+double OccupancyOverlap(std::span<const uint64_t> a, std::span<const uint64_t> b, int tolerance);
+// The integer cell coordinates of an occupancy key, as OccupancyKey packed them (floor(x /
+// voxel_size) and so on).
+Eigen::Vector3i OccupancyCell(uint64_t key);
+// Keys of the cells `shift` cells further along each axis: the occupancy of the points moved by
+// shift * voxel_size. Translation keeps the keys sorted.
+void ShiftOccupancyKeys(const Eigen::Vector3i& shift, std::vector<uint64_t>& keys);
 
 // PCA of `points`: Lalonde shape features, eigenvalues, centroid, num_points, axis-aligned
 // bounds; geometry_computed = true. Other fields of `features` are left alone. The extent

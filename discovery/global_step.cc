@@ -57,6 +57,7 @@ absl::Status GlobalStepOptions::Validate() const {
   }
   LROD_RETURN_IF_ERROR(csg.Validate());
   LROD_RETURN_IF_ERROR(clustering.Validate());
+  LROD_RETURN_IF_ERROR(sequence_alignment.Validate());
   return models.Validate();
 }
 
@@ -98,6 +99,7 @@ void to_json(nlohmann::json& j, const GlobalStepOptions& o) {
        {"blocking_near_distance", o.blocking_near_distance},
        {"min_object_candidates", o.min_object_candidates},
        {"join_dropped_p_min", o.join_dropped_p_min},
+       {"sequence_alignment", o.sequence_alignment},
        {"threads", o.threads}};
 }
 
@@ -119,6 +121,7 @@ void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
   o.blocking_near_distance = j.value("blocking_near_distance", o.blocking_near_distance);
   o.min_object_candidates = j.value("min_object_candidates", o.min_object_candidates);
   o.join_dropped_p_min = j.value("join_dropped_p_min", o.join_dropped_p_min);
+  if (j.contains("sequence_alignment")) from_json(j.at("sequence_alignment"), o.sequence_alignment);
   o.threads = j.value("threads", o.threads);
 }
 
@@ -258,6 +261,21 @@ absl::StatusOr<GlobalClustering> ClusterNodes(std::vector<Candidate> nodes,
     return std::max(longest[a], longest[b]) <= std::min(longest[a], longest[b]) * options.blocking_max_size_ratio &&
            (nodes[a].features.mean_lab - nodes[b].features.mean_lab).norm() <= options.blocking_max_color_distance;
   };
+  // Drift between visits: each sequence moves where its models lie on earlier alike ones.
+  if (options.sequence_alignment.max_shift > 0.0) {
+    const float voxel = options.Features().occupancy_voxel_size;
+    StaticConstraint::Options static_options;
+    if (options.constraint_options.contains("static")) {
+      from_json(options.constraint_options["static"], static_options);
+    }
+    result.sequence_shifts = AlignSequences(nodes, voxel, static_options.tolerance_voxels,
+                                            options.sequence_alignment, alike);
+    for (const SequenceShift& shift : result.sequence_shifts) {
+      for (Candidate& node : nodes) {
+        if (node.sequence_id == shift.sequence_id) ShiftWorldFeatures(shift.cells, voxel, node.features);
+      }
+    }
+  }
   // Boxes grown by half the margin each intersect: as PairsWithinBoxMargin decides it.
   auto boxes_within = [&](uint32_t a, uint32_t b, double margin) {
     const Eigen::Vector3f half = Eigen::Vector3f::Constant(static_cast<float>(0.5 * margin));
@@ -423,7 +441,19 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
   result.objects.resize(clustering.clusters.size());
   ParallelFor(clustering.clusters.size(), static_cast<unsigned>(options.threads), [&](size_t k) {
     std::vector<const PartialModel*> members;
-    for (uint32_t i : clustering.clusters[k]) members.push_back(&partial_models[i]);
+    // Members of shifted sequences are merged where the shift put them (copies).
+    std::vector<PartialModel> shifted;
+    shifted.reserve(clustering.clusters[k].size());
+    for (uint32_t i : clustering.clusters[k]) {
+      const Eigen::Vector3f shift = ShiftOfSequence(clustering.sequence_shifts, partial_models[i].sequence_id);
+      if (shift.isZero()) {
+        members.push_back(&partial_models[i]);
+        continue;
+      }
+      shifted.push_back(partial_models[i]);
+      ShiftPoints(shift, shifted.back().model.points);
+      members.push_back(&shifted.back());
+    }
     result.objects[k] = BuildObjectModel(members, options);
     result.objects[k].id = k + 1;
   });

@@ -18,6 +18,7 @@
 #include "discovery/csg.h"
 #include "discovery/local_step.h"
 #include "discovery/models.h"
+#include "discovery/sequence_alignment.h"
 
 namespace lrod::discovery {
 
@@ -95,6 +96,11 @@ struct GlobalStepOptions {
   // blue box is found through a third view of its front (BENCHMARKS.md, session 20). In
   // [0, 1]; 1 turns it off.
   double join_dropped_p_min = 0.9;
+  // Before the object CSG, each sequence is shifted by the drift that lays its partial models
+  // onto alike ones of earlier visits (AlignSequences, sequence_alignment.h), so that Θstatic
+  // and the near-box blocking compare the revisits where they overlap. The stored partial
+  // models are not moved. max_shift 0 turns it off.
+  SequenceAlignmentOptions sequence_alignment;
   // Threads for the object CSG's edges and for building object models; 0 = every core. The
   // objects are the same for any count. Default 0. Must be >= 0.
   int threads = 0;
@@ -145,6 +151,8 @@ struct GlobalClustering {
   // Edges of the object CSG. With "components" clustering, only the pairs compared before
   // their ends were connected (CsgOptions::skip_connected), not every pair that would pass.
   size_t csg_edges = 0;
+  // The sequences that GlobalStepOptions::sequence_alignment shifted, ascending.
+  std::vector<SequenceShift> sequence_shifts;
 };
 // The object CSG and its clusters. Reads the partial models' descriptor features and ids, never
 // their points, when the descriptors hold what GlobalStepOptions::Features() asks for (see

@@ -696,6 +696,62 @@ TEST(GlobalStep, APartialModelThatFailsTheNodePartAndTouchesTwoObjectsJoinsNeith
   EXPECT_EQ(one->objects[0].sequence_ids, (std::vector<uint64_t>{2, 3}));
 }
 
+// Three boxes of different colours, seen in 3 frames of one sequence, `drift` off.
+std::vector<Candidate> ThreeBoxSequence(uint64_t sequence, const Eigen::Vector3f& drift) {
+  std::vector<Candidate> out;
+  const std::array<std::array<uint8_t, 3>, 3> colors = {{{200, 30, 30}, {30, 40, 200}, {30, 180, 40}}};
+  const std::array<Eigen::Vector3f, 3> centres = {Eigen::Vector3f(0, 0, 0.8f), Eigen::Vector3f(0.5f, 0.1f, 0.8f),
+                                                  Eigen::Vector3f(1.0f, -0.1f, 0.85f)};
+  const std::array<Eigen::Vector3f, 3> sizes = {Eigen::Vector3f(0.2f, 0.12f, 0.15f), Eigen::Vector3f(0.1f, 0.1f, 0.25f),
+                                                Eigen::Vector3f(0.3f, 0.2f, 0.1f)};
+  for (int f = 0; f < 3; ++f) {
+    const uint64_t frame = sequence * 100 + f;
+    for (uint64_t k = 0; k < 3; ++k) {
+      out.push_back(MakeCandidate((frame << 12) | k, sequence, frame * 0.5, centres[k] + drift, sizes[k], colors[k]));
+    }
+  }
+  return out;
+}
+
+TEST(GlobalStep, RevisitsTheOdometryPutOffJoinTheirFirstVisitsWhereTheyLay) {
+  // The second visit's odometry drifted (8, -6) cm: Θstatic keeps every revisit apart until the
+  // sequence is shifted back by (-4, 3, 0) cells of 2 cm.
+  const std::vector<std::vector<Candidate>> sequences = {ThreeBoxSequence(1, Eigen::Vector3f::Zero()),
+                                                         ThreeBoxSequence(2, Eigen::Vector3f(0.08f, -0.06f, 0))};
+  GlobalStepOptions global;
+  auto aligned = GlobalOver(sequences, global);
+  ASSERT_TRUE(aligned.ok()) << aligned.status();
+  ASSERT_EQ(aligned->objects.size(), 3u);
+  for (const ObjectModel& o : aligned->objects) EXPECT_EQ(o.sequence_ids, (std::vector<uint64_t>{1, 2}));
+  EXPECT_EQ(aligned->counters.edge["blocking"].passes, 3u);
+  global.sequence_alignment.max_shift = 0.0;  // off
+  auto apart = GlobalOver(sequences, global);
+  ASSERT_TRUE(apart.ok()) << apart.status();
+  // Only the largest box's top still overlaps enough unshifted (0.64).
+  ASSERT_EQ(apart->objects.size(), 5u);
+  EXPECT_EQ(apart->objects[0].sequence_ids, (std::vector<uint64_t>{1}));
+  EXPECT_EQ(apart->objects[1].sequence_ids, (std::vector<uint64_t>{1}));
+  EXPECT_EQ(apart->objects[2].sequence_ids, (std::vector<uint64_t>{1, 2}));
+  // The revisit is merged where the first visit saw the red box, not half or all of the 10 cm
+  // off (which of the two is the reference depends on their points).
+  EXPECT_LT((aligned->objects[0].centroid - apart->objects[0].centroid).norm(), 0.03f);
+}
+
+TEST(GlobalStepOptions, SequenceAlignmentIsValidatedAndRoundTrips) {
+  GlobalStepOptions global;
+  global.sequence_alignment.min_agreeing = 0;
+  const absl::Status s = global.Validate();
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("global.sequence_alignment.min_agreeing must be >= 1, got 0"), std::string::npos)
+      << s.message();
+  GlobalStepOptions back;
+  from_json(nlohmann::json{{"sequence_alignment", {{"max_shift", 0.1}}}}, back);
+  EXPECT_DOUBLE_EQ(back.sequence_alignment.max_shift, 0.1);
+  EXPECT_EQ(back.sequence_alignment.min_agreeing, 3);  // the rest keep their defaults
+  const nlohmann::json j = back;
+  EXPECT_DOUBLE_EQ(j.at("sequence_alignment").at("min_overlap").get<double>(), 0.5);
+}
+
 TEST(GlobalStepOptions, ConstraintOptionsInJsonMergeIntoTheDefaults) {
   const nlohmann::json j = {{"constraint_options", {{"objectness", {{"min_objectness", 0.7}}},
                                                     {"static", {{"tolerance_voxels", 2}}},

@@ -48,19 +48,7 @@ double StaticConstraint::Overlap(const Candidate& a, const Candidate& b) const {
   VoxelOccupancy scratch_a, scratch_b;
   const VoxelOccupancy& va = OccupancyOf(a, options_.voxel_size, scratch_a);
   const VoxelOccupancy& vb = OccupancyOf(b, options_.voxel_size, scratch_b);
-  const size_t smaller = std::min(va.keys.size(), vb.keys.size());
-  if (smaller == 0) return 0.0;
-  const int t = options_.tolerance_voxels;
-  size_t near = 0;
-  if (t == 0) {
-    near = CountCommonKeys(va.keys, vb.keys);
-  } else if (va.keys.size() != vb.keys.size()) {
-    const bool a_smaller = va.keys.size() < vb.keys.size();
-    near = a_smaller ? CountKeysNear(va.keys, vb.keys, t) : CountKeysNear(vb.keys, va.keys, t);
-  } else {
-    near = std::max(CountKeysNear(va.keys, vb.keys, t), CountKeysNear(vb.keys, va.keys, t));
-  }
-  return static_cast<double>(near) / static_cast<double>(smaller);
+  return OccupancyOverlap(va.keys, vb.keys, options_.tolerance_voxels);
 }
 
 std::optional<double> StaticConstraint::EdgeReach() const {
