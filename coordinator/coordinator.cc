@@ -1254,8 +1254,8 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
                         discovery::ClusterPartialModelsMovingFeatures(partials, theta, options.global));
   const auto clustered = std::chrono::steady_clock::now();
   for (const discovery::SequenceShift& shift : clustering.sequence_shifts) {
-    spdlog::info("job {}: sequence {:x} lies {:.2f} {:.2f} {:.2f} m off earlier visits (drift): shifted, {} of "
-                 "its partial models lie on earlier ones ({} unshifted)",
+    spdlog::info("job {}: sequence {:x} shifted by {:.2f} {:.2f} {:.2f} m onto earlier visits (odometry drift): {} "
+                 "of its partial models lie on earlier ones ({} unshifted)",
                  job_id, shift.sequence_id, shift.metres.x(), shift.metres.y(), shift.metres.z(), shift.supported,
                  shift.supported_unshifted);
   }
