@@ -3,8 +3,8 @@
 // odometry, which drifts: a place revisited late in a stream is seen some centimetres away from
 // where its first visit put it, and Θstatic (2 cm cells, one of slack) then keeps every revisit
 // apart from its first visit. Simulated kitchen seed 3: all five partial models of the last
-// sequence (a cereal box, a calendar, two tea boxes, a mug) lay 2-5 cm beside the models of
-// their earlier visits, Θstatic 0-0.49 (BENCHMARKS.md, session 21).
+// sequence (a cereal box, a calendar, two tea boxes, a mug) lay up to 5 cm beside the models
+// of their earlier visits, Θstatic 0-0.49 (BENCHMARKS.md, session 21).
 //
 // AlignSequences shifts each sequence, in order of sequence id, by the whole number of
 // occupancy cells that lays the most of its partial models onto alike earlier ones:
@@ -19,8 +19,8 @@
 //     (ties: the shortest, then the first in x, y, z order), and is taken when at least
 //     min_agreeing models support it and more than support no shift;
 //   - a shift moves further than Θstatic's tolerance along some axis: within its slack a shift
-//     gains little, and one cell moved a glass into the storage bin beside it (office, 10
-//     minutes, BENCHMARKS.md, session 21).
+//     gains little, and with one-cell shifts a glass and the storage bin beside it ended in one
+//     object (office, 10 minutes, BENCHMARKS.md, session 21).
 // One look-alike proposes the shift to its twin; several models of one visit agree only on
 // the drift. Earlier sequences are taken where their own shifts put them, so corrections
 // chain along a stream. Deterministic: it depends only on the models and their order.
