@@ -441,20 +441,23 @@ absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> par
   result.objects.resize(clustering.clusters.size());
   ParallelFor(clustering.clusters.size(), static_cast<unsigned>(options.threads), [&](size_t k) {
     std::vector<const PartialModel*> members;
-    // Members of shifted sequences are merged where the shift put them (copies).
-    std::vector<PartialModel> shifted;
-    shifted.reserve(clustering.clusters[k].size());
-    for (uint32_t i : clustering.clusters[k]) {
-      const Eigen::Vector3f shift = ShiftOfSequence(clustering.sequence_shifts, partial_models[i].sequence_id);
+    for (uint32_t i : clustering.clusters[k]) members.push_back(&partial_models[i]);
+    // Members of shifted sequences are merged where the shift put them (copies of their points).
+    std::vector<PointModel> shifted;
+    shifted.reserve(members.size());
+    std::vector<const PointModel*> parts;
+    for (const PartialModel* p : members) {
+      const Eigen::Vector3f shift = ShiftOfSequence(clustering.sequence_shifts, p->sequence_id);
       if (shift.isZero()) {
-        members.push_back(&partial_models[i]);
+        parts.push_back(&p->model);
         continue;
       }
-      shifted.push_back(partial_models[i]);
-      ShiftPoints(shift, shifted.back().model.points);
-      members.push_back(&shifted.back());
+      shifted.push_back(p->model);
+      ShiftPoints(shift, shifted.back().points);
+      parts.push_back(&shifted.back());
     }
-    result.objects[k] = BuildObjectModel(members, options);
+    result.objects[k] = ObjectOfMembers(members);
+    SetObjectModel(MergeModels(parts, options.models), result.objects[k]);
     result.objects[k].id = k + 1;
   });
   return result;

@@ -135,7 +135,8 @@ struct GlobalStepResult {
   size_t csg_edges = 0;
 };
 
-// The step in one call: ClusterPartialModels, then BuildObjectModel per cluster.
+// The step in one call: ClusterPartialModels, then each cluster's object as BuildObjectModel
+// builds it, from its members' points moved by their sequences' shifts (sequence_shifts).
 absl::StatusOr<GlobalStepResult> RunGlobalStep(std::span<const PartialModel> partial_models,
                                                const BoundExpression& theta,
                                                const GlobalStepOptions& options);
