@@ -169,6 +169,24 @@ TEST(JoinHoveringParts, WhatRestsOnAnotherThingOrStandsBesideItStaysApart) {
   EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize, 5), 2u);
 }
 
+TEST(JoinHoveringParts, AKettlesHandleJoinsTheBodyItArchesOver) {
+  // A 16 cm kettle body; its handle bar (12 x 2 x 4 cm, black: a candidate of its own) 2 cm
+  // over the lid, held by a post too thin to be seen.
+  const Eigen::Vector3f body_centre(0.0f, 0.0f, kTableZ + 0.08f);
+  const Eigen::Vector3f body_size(0.16f, 0.16f, 0.16f);
+  const Eigen::Vector3f handle_size(0.12f, 0.02f, 0.04f);
+  EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.01f, 0.0f, kTableZ + 0.2f}, handle_size), 1u);
+  // A box resting on the body touches it: two objects.
+  EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.0f, 0.0f, kTableZ + 0.21f}, {0.08f, 0.08f, 0.1f}),
+            2u);
+  // Further over it than a handle reaches: 8 cm, what stands on a board above a binder.
+  EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.01f, 0.0f, kTableZ + 0.26f}, handle_size), 2u);
+  // Wider than the body: a piece of a board over it that the planes missed.
+  EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.0f, 0.0f, kTableZ + 0.2f}, {0.4f, 0.2f, 0.02f}), 2u);
+  // Beside it, not over it.
+  EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.2f, 0.0f, kTableZ + 0.2f}, handle_size), 2u);
+}
+
 TEST(JoinHoveringParts, WhatStandsOnABoardSomeViewsMissedStaysApartFromTheBookBeneath) {
   // A bottle on a bookcase's board 30 cm above a book on the shelf below. Seen from about the
   // board's height, the board is a plane in only some views; in the others the bottle seems to

@@ -113,6 +113,10 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   constexpr float kMinGap = 0.02f;         // the foot ends this far below it: not touching
   constexpr float kMaxGap = 0.5f;          // ... and within Θsupport's reach
   constexpr float kMaxFootHeight = 0.03f;  // a foot is flat; what hovers is not
+  constexpr float kMinHandleGap = 0.015f;  // a handle's bottom this far over its body's top
+                                           // (quantiles: a kettle's 4 cm measure about 2) ...
+  constexpr float kMaxHandleGap = 0.05f;   // ... and at most this far (a binder on a board
+                                           // stood 9 cm over one on the shelf below)
   constexpr float kMaxTouchingShare = 0.1f;  // of its views on a support, at most this many touch it
   constexpr size_t kMinHoveringViews = 3;    // ... of which two could both have missed the board
   const size_t n = clusters.size();
@@ -194,6 +198,27 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   DisjointSets sets(n);
   for (size_t u = 0; u < n; ++u) {
     if (!parts[u].hovers || clusters[u].size() < 2) continue;
+    // What hovers a little over a body that stands, no wider than it and centred over it,
+    // arches over it from a side: a kettle's handle on its post.
+    int body = -1;
+    float body_gap = kMaxHandleGap;
+    for (size_t l = 0; l < n; ++l) {
+      if (l == u || clusters[l].size() < 2 || parts[l].frames.empty() || parts[l].hovers) continue;
+      if (parts[l].top - parts[l].bottom <= kMaxFootHeight) continue;
+      const float gap = parts[u].bottom - parts[l].top;
+      if (gap < kMinHandleGap || gap > body_gap) continue;
+      if ((parts[u].centre - parts[l].centre).norm() > parts[l].radius || parts[u].radius > parts[l].radius) {
+        continue;
+      }
+      const size_t fewer = std::min(parts[u].frames.size(), parts[l].frames.size());
+      if (2 * shared_frames(parts[u], parts[l]) < fewer) continue;
+      body = static_cast<int>(l);
+      body_gap = gap;
+    }
+    if (body >= 0) {
+      sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(body));
+      continue;
+    }
     // A flat piece that hovers is a piece of a shelf board the frame's planes missed.
     if (parts[u].top - parts[u].bottom <= kMaxFootHeight) continue;
     int best = -1;

@@ -38,7 +38,8 @@ struct LocalStepOptions {
   int min_cluster_size = 2;
   // Join a cluster that hovers above its support to the flat foot beneath it that holds it up
   // (internal::JoinHoveringParts): a monitor's screen and its base, a lamp's head and its foot,
-  // whose neck or pole is too thin to be a candidate. Before min_cluster_size. Default true.
+  // whose neck or pole is too thin to be a candidate; and a handle to the body it arches over.
+  // Before min_cluster_size. Default true.
   bool join_hovering_parts = true;
 
   absl::Status Validate() const;
@@ -80,13 +81,18 @@ namespace internal {
 //   - Along up, a cluster's bottom is the median of its candidates' 5% quantiles, its top that
 //     of their 95% quantiles; its radius the 90% quantile of its points' distances across up
 //     from its centre.
-//   - A hovering cluster taller than 3 cm joins the foot beneath it: a cluster at most 3 cm
+//   - A hovering cluster joins the body beneath it: a cluster that does not hover, taller than
+//     3 cm, whose top lies 1.5-5 cm below the hovering one's bottom, within whose radius the
+//     hovering one's centre lies, no narrower than it, seen in at least half the frames of the
+//     one of the two seen in fewer; of several, the nearest below. A kettle's handle bar on a
+//     post too thin to be a candidate.
+//   - Else a hovering cluster taller than 3 cm joins the foot beneath it: a cluster at most 3 cm
 //     tall whose top lies 2-50 cm below the hovering one's bottom, within whose radius the
 //     hovering one's centre lies, seen in at least half the frames of the one of the two seen
 //     in fewer; of several, the nearest below. Both need two candidates.
-// A thing resting on another (a mug on a book) touches it and stays apart; a hovering flat
-// piece is a shelf board the frame's planes missed, and what stands under a missed board is
-// seldom flat. Up is the mean normal of the candidates' horizontal supports in the world frame;
+// A thing resting on another (a mug on a book) touches it and stays apart; any other hovering
+// flat piece is a shelf board the frame's planes missed, and what stands under a missed board
+// is seldom flat. Up is the mean normal of the candidates' horizontal supports in the world frame;
 // none, no joining. Each joined cluster is sorted and takes the place of its first part.
 std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> candidates,
                                                      std::vector<std::vector<uint32_t>> clusters);
