@@ -195,46 +195,41 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     }
     return shared;
   };
-  DisjointSets sets(n);
-  for (size_t u = 0; u < n; ++u) {
-    if (!parts[u].hovers || clusters[u].size() < 2) continue;
-    // What hovers a little over a body that stands, no wider than it and centred over it,
-    // arches over it from a side: a kettle's handle on its post.
-    int body = -1;
-    float body_gap = kMaxHandleGap;
-    for (size_t l = 0; l < n; ++l) {
-      if (l == u || clusters[l].size() < 2 || parts[l].frames.empty() || parts[l].hovers) continue;
-      if (parts[l].top - parts[l].bottom <= kMaxFootHeight) continue;
-      const float gap = parts[u].bottom - parts[l].top;
-      if (gap < kMinHandleGap || gap > body_gap) continue;
-      if ((parts[u].centre - parts[l].centre).norm() > parts[l].radius || parts[u].radius > parts[l].radius) {
-        continue;
-      }
-      const size_t fewer = std::min(parts[u].frames.size(), parts[l].frames.size());
-      if (2 * shared_frames(parts[u], parts[l]) < fewer) continue;
-      body = static_cast<int>(l);
-      body_gap = gap;
-    }
-    if (body >= 0) {
-      sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(body));
-      continue;
-    }
-    // A flat piece that hovers is a piece of a shelf board the frame's planes missed.
-    if (parts[u].top - parts[u].bottom <= kMaxFootHeight) continue;
+  // The nearest cluster beneath `u` whose top lies [min_gap, max_gap] below its bottom, over
+  // whose radius u's centre lies, seen in at least half the frames of the one of the two seen
+  // in fewer, and that `accept` takes; -1 if none.
+  auto nearest_beneath = [&](size_t u, float min_gap, float max_gap, auto accept) {
     int best = -1;
-    float best_gap = kMaxGap;
+    float best_gap = max_gap;
     for (size_t l = 0; l < n; ++l) {
-      if (l == u || clusters[l].size() < 2 || parts[l].frames.empty()) continue;
-      if (parts[l].top - parts[l].bottom > kMaxFootHeight) continue;
+      if (l == u || clusters[l].size() < 2 || parts[l].frames.empty() || !accept(parts[l])) continue;
       const float gap = parts[u].bottom - parts[l].top;
-      if (gap < kMinGap || gap > best_gap) continue;
+      if (gap < min_gap || gap > best_gap) continue;
       if ((parts[u].centre - parts[l].centre).norm() > parts[l].radius) continue;
       const size_t fewer = std::min(parts[u].frames.size(), parts[l].frames.size());
       if (2 * shared_frames(parts[u], parts[l]) < fewer) continue;
       best = static_cast<int>(l);
       best_gap = gap;
     }
-    if (best >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(best));
+    return best;
+  };
+  auto flat = [&](const Part& p) { return p.top - p.bottom <= kMaxFootHeight; };
+  DisjointSets sets(n);
+  for (size_t u = 0; u < n; ++u) {
+    if (!parts[u].hovers || clusters[u].size() < 2) continue;
+    // What hovers a little over a body that stands, no wider than it and centred over it,
+    // arches over it from a side: a kettle's handle on its post.
+    const int body = nearest_beneath(u, kMinHandleGap, kMaxHandleGap, [&](const Part& l) {
+      return !l.hovers && !flat(l) && parts[u].radius <= l.radius;
+    });
+    if (body >= 0) {
+      sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(body));
+      continue;
+    }
+    // A flat piece that hovers is a piece of a shelf board the frame's planes missed.
+    if (flat(parts[u])) continue;
+    const int foot = nearest_beneath(u, kMinGap, kMaxGap, flat);
+    if (foot >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(foot));
   }
   std::vector<std::vector<uint32_t>> joined;
   std::vector<int> slot(n, -1);
