@@ -112,7 +112,8 @@ Candidate StandingBox(uint64_t frame, uint32_t k, const Eigen::Vector3f& centre,
 // of the part's frames the planes also hold a board right under it, which it stands on.
 size_t ClustersAfterJoining(const Eigen::Vector3f& foot_centre, const Eigen::Vector3f& foot_size,
                             const Eigen::Vector3f& part_centre, const Eigen::Vector3f& part_size,
-                            uint64_t first = 0, int board_views = 0, int part_views = 5) {
+                            uint64_t first = 0, int board_views = 0, int part_views = 5,
+                            internal::HoveringRules rules = {}) {
   std::vector<Candidate> candidates;
   std::vector<std::vector<uint32_t>> clusters(2);
   for (uint64_t f = 0; f < 5; ++f) {
@@ -129,13 +130,15 @@ size_t ClustersAfterJoining(const Eigen::Vector3f& foot_centre, const Eigen::Vec
     }
     candidates.push_back(std::move(part));
   }
-  const auto joined = internal::JoinHoveringParts(candidates, clusters);
+  const auto joined = internal::JoinHoveringParts(candidates, clusters, rules);
   size_t members = 0;
   for (const auto& cluster : joined) {
     EXPECT_TRUE(std::is_sorted(cluster.begin(), cluster.end()));
     members += cluster.size();
   }
-  EXPECT_EQ(members, candidates.size());
+  // Nothing is lost but the part's whole cluster, dropped by rules.drop_flat.
+  EXPECT_TRUE(members == candidates.size() ||
+              (rules.drop_flat && members == candidates.size() - static_cast<size_t>(part_views)));
   return joined.size();
 }
 
@@ -187,6 +190,31 @@ TEST(JoinHoveringParts, AKettlesHandleJoinsTheBodyItArchesOver) {
   EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.2f, 0.0f, kTableZ + 0.2f}, handle_size), 2u);
 }
 
+TEST(JoinHoveringParts, WhatHoversFlatAndJoinsNothingIsDroppedWhenAsked) {
+  const internal::HoveringRules drop{.join = true, .drop_flat = true};
+  const Eigen::Vector3f seat_centre(0.0f, 0.3f, kTableZ + 0.45f);  // a chair's seat 45 cm up
+  const Eigen::Vector3f seat_size(0.35f, 0.3f, 0.02f);
+  // The seat hovers flat over the floor; the foot beside it on the table stays.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, seat_centre, seat_size, 0, 0, 5, drop), 1u);
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, seat_centre, seat_size), 2u);
+  // A box's top face 11.5 cm over the table, its sides no candidates, hovers flat too low for a
+  // seat or a board: it stays.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.0f, 0.3f, kTableZ + 0.115f}, {0.22f, 0.12f, 0.01f},
+                                 0, 0, 5, drop),
+            2u);
+  // A notepad lying on a board that one view in five found touches it: it does not hover.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, seat_centre, {0.2f, 0.15f, 0.01f}, 0, 1, 5, drop), 2u);
+  // What hovers and is not flat (a lamp's head) joins its foot, as without the rule.
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize, 0, 0, 5, drop),
+            1u);
+  // Without joining, the flat piece is still dropped and the head stays apart.
+  const internal::HoveringRules drop_only{.join = false, .drop_flat = true};
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, seat_centre, seat_size, 0, 0, 5, drop_only), 1u);
+  EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize, 0, 0, 5,
+                                 drop_only),
+            2u);
+}
+
 TEST(JoinHoveringParts, WhatStandsOnABoardSomeViewsMissedStaysApartFromTheBookBeneath) {
   // A bottle on a bookcase's board 30 cm above a book on the shelf below. Seen from about the
   // board's height, the board is a plane in only some views; in the others the bottle seems to
@@ -229,9 +257,13 @@ TEST(LocalStep, JoinsALampsHeadToItsFootUnlessSwitchedOff) {
   auto apart = RunLocalStep(candidates, *theta, options, FeatureOptions::Global());
   ASSERT_TRUE(apart.ok()) << apart.status();
   EXPECT_EQ(apart->partial_models.size(), 2u);
+  options.drop_hovering_flat_parts = false;
   nlohmann::json j = options;
   EXPECT_FALSE(j.at("join_hovering_parts").get<bool>());
   EXPECT_FALSE(j.get<LocalStepOptions>().join_hovering_parts);
+  EXPECT_FALSE(j.at("drop_hovering_flat_parts").get<bool>());
+  EXPECT_FALSE(j.get<LocalStepOptions>().drop_hovering_flat_parts);
+  EXPECT_TRUE(LocalStepOptions{}.drop_hovering_flat_parts);
 }
 
 TEST(GlobalStep, SameObjectsFromTwoVisitsBecomeOneObjectEach) {

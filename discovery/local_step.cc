@@ -31,7 +31,8 @@ void to_json(nlohmann::json& j, const LocalStepOptions& o) {
        {"clustering", o.clustering},
        {"models", o.models},
        {"min_cluster_size", o.min_cluster_size},
-       {"join_hovering_parts", o.join_hovering_parts}};
+       {"join_hovering_parts", o.join_hovering_parts},
+       {"drop_hovering_flat_parts", o.drop_hovering_flat_parts}};
 }
 
 void from_json(const nlohmann::json& j, LocalStepOptions& o) {
@@ -42,6 +43,7 @@ void from_json(const nlohmann::json& j, LocalStepOptions& o) {
   if (j.contains("models")) o.models = j.at("models").get<ModelOptions>();
   o.min_cluster_size = j.value("min_cluster_size", o.min_cluster_size);
   o.join_hovering_parts = j.value("join_hovering_parts", o.join_hovering_parts);
+  o.drop_hovering_flat_parts = j.value("drop_hovering_flat_parts", o.drop_hovering_flat_parts);
 }
 
 namespace internal {
@@ -108,7 +110,8 @@ float Median(std::vector<float> v) { return Quantile(std::move(v), 0.5f); }
 }  // namespace
 
 std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> candidates,
-                                                     std::vector<std::vector<uint32_t>> clusters) {
+                                                     std::vector<std::vector<uint32_t>> clusters,
+                                                     HoveringRules rules) {
   constexpr float kMinHover = 0.05f;       // a base this far above the support hovers
   constexpr float kMinGap = 0.02f;         // the foot ends this far below it: not touching
   constexpr float kMaxGap = 0.5f;          // ... and within Θsupport's reach
@@ -119,6 +122,9 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
                                            // stood 9 cm over one on the shelf below)
   constexpr float kMaxTouchingShare = 0.1f;  // of its views on a support, at most this many touch it
   constexpr size_t kMinHoveringViews = 3;    // ... of which two could both have missed the board
+  // A flat piece this high over its support is a seat or a board; lower, it may be the top face
+  // of a box whose sides were no candidates (office seed 5's tissue box, 11.5 cm).
+  constexpr float kMinFlatHover = 0.25f;
   const size_t n = clusters.size();
   if (n < 2) return clusters;
   std::vector<std::vector<Eigen::Vector3f>> world(candidates.size());
@@ -141,6 +147,7 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     float bottom = 0.0f, top = 0.0f;  // along up, world frame
     Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // across up
     float radius = 0.0f;
+    float hover = 0.0f;  // median height of its bases over their supports
     std::vector<uint64_t> frames;  // ascending, distinct
   };
   std::vector<Part> parts(n);
@@ -178,8 +185,9 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     // views' planes missed (seen edge-on, or from below): a lamp's head never touches one.
     const size_t touching = static_cast<size_t>(
         std::count_if(bases.begin(), bases.end(), [&](float b) { return b < kMinHover; }));
+    part.hover = Median(bases);
     part.hovers = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews &&
-                  Median(bases) >= kMinHover &&
+                  part.hover >= kMinHover &&
                   static_cast<float>(touching) <= kMaxTouchingShare * static_cast<float>(bases.size());
   }
   auto shared_frames = [](const Part& a, const Part& b) {
@@ -214,9 +222,14 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     return best;
   };
   auto flat = [&](const Part& p) { return p.top - p.bottom <= kMaxFootHeight; };
+  std::vector<uint8_t> board(n, 0);
   DisjointSets sets(n);
   for (size_t u = 0; u < n; ++u) {
     if (!parts[u].hovers || clusters[u].size() < 2) continue;
+    if (!rules.join) {
+      board[u] = flat(parts[u]) && parts[u].hover >= kMinFlatHover;
+      continue;
+    }
     // What hovers a little over a body that stands, no wider than it and centred over it,
     // arches over it from a side: a kettle's handle on its post.
     const int body = nearest_beneath(u, kMinHandleGap, kMaxHandleGap, [&](const Part& l) {
@@ -227,14 +240,21 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
       continue;
     }
     // A flat piece that hovers is a piece of a shelf board the frame's planes missed.
-    if (flat(parts[u])) continue;
+    if (flat(parts[u])) {
+      board[u] = parts[u].hover >= kMinFlatHover;
+      continue;
+    }
     const int foot = nearest_beneath(u, kMinGap, kMaxGap, flat);
     if (foot >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(foot));
   }
   std::vector<std::vector<uint32_t>> joined;
   std::vector<int> slot(n, -1);
+  std::vector<int> set_size(n, 0);
+  for (size_t k = 0; k < n; ++k) ++set_size[sets.Find(static_cast<uint32_t>(k))];
   for (size_t k = 0; k < n; ++k) {
     const uint32_t root = sets.Find(static_cast<uint32_t>(k));
+    // Joined to nothing, a flat piece that hovers is furniture or a board: no object.
+    if (rules.drop_flat && board[k] && set_size[root] == 1) continue;
     if (slot[root] < 0) {
       slot[root] = static_cast<int>(joined.size());
       joined.emplace_back();
@@ -259,8 +279,10 @@ absl::StatusOr<LocalStepResult> RunLocalStep(std::span<const Candidate> candidat
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,
                         ClusterCsg(graph, options.clustering));
   result.clusters = clusters.size();
-  if (options.join_hovering_parts) {
-    clusters = internal::JoinHoveringParts(candidates, std::move(clusters));
+  if (options.join_hovering_parts || options.drop_hovering_flat_parts) {
+    clusters = internal::JoinHoveringParts(candidates, std::move(clusters),
+                                           {.join = options.join_hovering_parts,
+                                            .drop_flat = options.drop_hovering_flat_parts});
   }
 
   uint64_t index = 0;

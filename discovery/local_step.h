@@ -41,6 +41,10 @@ struct LocalStepOptions {
   // whose neck or pole is too thin to be a candidate; and a handle to the body it arches over.
   // Before min_cluster_size. Default true.
   bool join_hovering_parts = true;
+  // Drop a cluster that hovers flat at least 25 cm over its support (at most 3 cm tall along
+  // up; see internal::JoinHoveringParts) and that nothing joins: a chair's seat on legs too thin
+  // to be candidates, a piece of a shelf board the frames' planes missed. Default true.
+  bool drop_hovering_flat_parts = true;
 
   absl::Status Validate() const;
 };
@@ -91,11 +95,20 @@ namespace internal {
 //     hovering one's centre lies, seen in at least half the frames of the one of the two seen
 //     in fewer; of several, the nearest below. Both need two candidates.
 // A thing resting on another (a mug on a book) touches it and stays apart; any other hovering
-// flat piece is a shelf board the frame's planes missed, and what stands under a missed board
-// is seldom flat. Up is the mean normal of the candidates' horizontal supports in the world frame;
+// flat piece is a shelf board the frame's planes missed or furniture, and what stands under a
+// missed board is seldom flat. Up is the mean normal of the candidates' horizontal supports in the world frame;
 // none, no joining. Each joined cluster is sorted and takes the place of its first part.
+// With `drop_flat`, a hovering cluster at most 3 cm tall whose bases lie at least 25 cm over
+// their supports (median) and that joins nothing is left out of the result (a chair's seat, a
+// piece of a missed board): a flat thing lying on a board touches it in more than a tenth of
+// its views, and then does not hover; lower, a flat piece may be a box's top face alone.
+struct HoveringRules {
+  bool join = true;        // join parts as above
+  bool drop_flat = false;  // leave out what hovers flat and joins nothing
+};
 std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> candidates,
-                                                     std::vector<std::vector<uint32_t>> clusters);
+                                                     std::vector<std::vector<uint32_t>> clusters,
+                                                     HoveringRules rules = {});
 }  // namespace internal
 
 // Runs the local step on `candidates` (all of one sequence, or any set when Θ has no `seq`).
