@@ -11,6 +11,7 @@
 #include "common/thread_pool.h"
 #include "discovery/constraints/app.h"
 #include "discovery/constraints/colocated.h"
+#include "discovery/constraints/options_json.h"
 #include "discovery/constraints/shape3d.h"
 #include "discovery/constraints/static.h"
 
@@ -104,6 +105,9 @@ void to_json(nlohmann::json& j, const GlobalStepOptions& o) {
 }
 
 void from_json(const nlohmann::json& j, GlobalStepOptions& o) {
+  CheckOptionFields(j, {"expression", "constraint_options", "csg", "clustering", "models", "blocking_max_size_ratio",
+                        "blocking_max_color_distance", "blocking_near_distance", "min_object_candidates",
+                        "join_dropped_p_min", "sequence_alignment", "threads"});
   o.expression = j.value("expression", o.expression);
   if (j.contains("constraint_options")) {
     // Merged, so that {"objectness": {...}} does not silently drop app's 10 bins.

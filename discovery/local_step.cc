@@ -5,6 +5,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "common/status_macros.h"
+#include "discovery/constraints/options_json.h"
 #include "discovery/constraints/support.h"
 #include "discovery/disjoint_sets.h"
 
@@ -36,6 +37,8 @@ void to_json(nlohmann::json& j, const LocalStepOptions& o) {
 }
 
 void from_json(const nlohmann::json& j, LocalStepOptions& o) {
+  CheckOptionFields(j, {"expression", "constraint_options", "csg", "clustering", "models", "min_cluster_size",
+                        "join_hovering_parts", "drop_hovering_flat_parts"});
   o.expression = j.value("expression", o.expression);
   if (j.contains("constraint_options")) o.constraint_options = j.at("constraint_options");
   if (j.contains("csg")) o.csg = j.at("csg").get<CsgOptions>();

@@ -216,6 +216,14 @@ TEST(CliRun, BadInputIsAUsageErrorNamingIt) {
   EXPECT_NE(bad_generator.err.find("min_cut_rise"), std::string::npos) << bad_generator.err;
   EXPECT_EQ(bad_generator.err.find("task"), std::string::npos) << bad_generator.err;
   EXPECT_FALSE(fs::exists(data_dir / "store")) << "it ingested before failing";
+  // A misspelt step option is refused, not silently left at its default.
+  for (const char* typo : {R"({"local": {"drop_hovering_flat_part": false}})",
+                           R"({"global": {"join_dropped_pmin": 0.5}})"}) {
+    { std::ofstream(config) << typo; }
+    const auto misspelt = RunCommand(LrodBinary() + " run " + kStream + " --config " + config.string());
+    EXPECT_EQ(misspelt.exit_code, 2) << typo;
+    EXPECT_NE(misspelt.err.find("unknown field"), std::string::npos) << misspelt.err;
+  }
   fs::remove(config);
 }
 
