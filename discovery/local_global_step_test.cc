@@ -207,6 +207,11 @@ TEST(JoinHoveringParts, WhatHoversFlatAndJoinsNothingIsDroppedWhenAsked) {
   // What hovers and is not flat (a lamp's head) joins its foot, as without the rule.
   EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, {0.05f, 0.0f, kTableZ + 0.33f}, kHeadSize, 0, 0, 5, drop),
             1u);
+  // Alone in its sequence, the seat goes too.
+  std::vector<Candidate> seat_views;
+  for (uint64_t f = 0; f < 5; ++f) seat_views.push_back(StandingBox(f, 0, seat_centre, seat_size));
+  EXPECT_TRUE(internal::JoinHoveringParts(seat_views, {{0, 1, 2, 3, 4}}, drop).empty());
+  EXPECT_EQ(internal::JoinHoveringParts(seat_views, {{0, 1, 2, 3, 4}}).size(), 1u);
   // Without joining, the flat piece is still dropped and the head stays apart.
   const internal::HoveringRules drop_only{.join = false, .drop_flat = true};
   EXPECT_EQ(ClustersAfterJoining(kFootCentre, kFootSize, seat_centre, seat_size, 0, 0, 5, drop_only), 1u);

@@ -129,7 +129,7 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   // of a box whose sides were no candidates (office seed 5's tissue box, 11.5 cm).
   constexpr float kMinFlatHover = 0.25f;
   const size_t n = clusters.size();
-  if (n < 2) return clusters;
+  if (n == 0 || (n == 1 && !rules.drop_flat)) return clusters;  // nothing to join
   std::vector<std::vector<Eigen::Vector3f>> world(candidates.size());
   std::vector<Standing> standing(candidates.size());
   Eigen::Vector3f up_sum = Eigen::Vector3f::Zero();
@@ -229,10 +229,9 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   DisjointSets sets(n);
   for (size_t u = 0; u < n; ++u) {
     if (!parts[u].hovers || clusters[u].size() < 2) continue;
-    if (!rules.join) {
-      board[u] = flat(parts[u]) && parts[u].hover >= kMinFlatHover;
-      continue;
-    }
+    // Hovering flat and high, it is a seat or a missed board, unless it joins something.
+    board[u] = flat(parts[u]) && parts[u].hover >= kMinFlatHover;
+    if (!rules.join) continue;
     // What hovers a little over a body that stands, no wider than it and centred over it,
     // arches over it from a side: a kettle's handle on its post.
     const int body = nearest_beneath(u, kMinHandleGap, kMaxHandleGap, [&](const Part& l) {
@@ -242,11 +241,9 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
       sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(body));
       continue;
     }
-    // A flat piece that hovers is a piece of a shelf board the frame's planes missed.
-    if (flat(parts[u])) {
-      board[u] = parts[u].hover >= kMinFlatHover;
-      continue;
-    }
+    // A flat piece that hovers stands on no foot: it is a piece of a shelf board the frame's
+    // planes missed, or furniture.
+    if (flat(parts[u])) continue;
     const int foot = nearest_beneath(u, kMinGap, kMaxGap, flat);
     if (foot >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(foot));
   }
