@@ -96,8 +96,9 @@ namespace internal {
 //     in fewer; of several, the nearest below. Both need two candidates.
 // A thing resting on another (a mug on a book) touches it and stays apart; any other hovering
 // flat piece is a shelf board the frame's planes missed or furniture, and what stands under a
-// missed board is seldom flat. Up is the mean normal of the candidates' horizontal supports in the world frame;
-// none, no joining. Each joined cluster is sorted and takes the place of its first part.
+// missed board is seldom flat. Up is the mean normal of the candidates' horizontal supports in
+// the world frame; none, no joining. Each joined cluster is sorted and takes the place of its
+// first part.
 // With `drop_flat`, a hovering cluster at most 3 cm tall whose bases lie at least 25 cm over
 // their supports (median) and that joins nothing is left out of the result (a chair's seat, a
 // piece of a missed board): a flat thing lying on a board touches it in more than a tenth of
