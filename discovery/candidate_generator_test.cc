@@ -546,6 +546,27 @@ TEST(PlaneCandidateGenerator, ABoardOnTheWallIsASupportForTheCalendarOnIt) {
   EXPECT_EQ(vertical_supports, 2) << "the wall and the board";
 }
 
+// The same board seen from 2.6 m. There the step from the wall to the board (1.5 cm) lies
+// within one smooth region's tolerance (0.006 + 0.004 z² = 3.3 cm), and one fit through both
+// would lie between them. The region's two layers are told apart: the wall and the board are
+// two vertical supports, and two photo frames on the board stand out of it, each a candidate.
+TEST(PlaneCandidateGenerator, ABoardOnAFarWallIsASupportOfItsOwn) {
+  const std::vector<Box> board_and_frames = {
+      {{-0.6, kWallY - 0.015, 1.05}, {0.6, kWallY, 1.75}, kMonitor, {150, 110, 70}},
+      {{-0.4, kWallY - 0.04, 1.3}, {-0.15, kWallY - 0.015, 1.55}, kRedBox, {200, 30, 30}},
+      {{0.1, kWallY - 0.04, 1.3}, {0.35, kWallY - 0.015, 1.55}, kBlueBox, {30, 60, 200}}};
+  const RenderedScene scene =
+      RenderTabletop(false, {0.0, kWallY - 2.6, 1.4}, {0.0, kWallY, 1.4}, 0.0, board_and_frames);
+  ASSERT_GT(PixelsOf(scene.truth, kMonitor), 25000);
+  const std::vector<Candidate> kept = CandidatesOf(scene, nullptr);
+  EXPECT_EQ(ObjectsOfPureCandidates(kept, scene.truth), (std::set<uint16_t>{kRedBox, kBlueBox}));
+  EXPECT_FALSE(HasCandidateOn(kept, scene, kMonitor)) << "the board is no candidate";
+  ASSERT_FALSE(kept.empty());
+  int vertical_supports = 0;
+  for (const SupportPlane& plane : kept.front().support_planes) vertical_supports += plane.vertical;
+  EXPECT_EQ(vertical_supports, 2) << "the wall and the board";
+}
+
 TEST(PlaneCandidateGenerator, ExactlyTheObjectsComeOutWithPureMasks) {
   const RenderedScene& scene = Tabletop();
   auto generator = MakeGenerator("planes");

@@ -509,6 +509,105 @@ std::vector<int> DominantNormalCells(const CellGrid& grid, const std::vector<int
 
 }  // namespace
 
+std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
+                            const Eigen::Vector3f& normal, float d, int min_cells,
+                            double min_area) {
+  constexpr double kMinGap = 0.008;  // metres: a board is 1.5 cm thick, a poster no layer
+  constexpr double kMinGapPerSpread = 3.0;
+  constexpr double kBin = 0.002;     // metres
+  constexpr int kMaxBins = 256;
+  constexpr double kMaxValleyPerPeak = 0.5;
+  const size_t n = cells.size();
+  if (min_cells < 1 || n < 2 * static_cast<size_t>(min_cells)) return {};
+  std::vector<std::pair<double, int>> by_height(n);
+  for (size_t k = 0; k < n; ++k) {
+    by_height[k] = {static_cast<double>(normal.dot(grid.points[cells[k]]) + d), cells[k]};
+  }
+  std::sort(by_height.begin(), by_height.end());
+  std::vector<double> sum(n + 1, 0.0), sum2(n + 1, 0.0);
+  for (size_t k = 0; k < n; ++k) {
+    sum[k + 1] = sum[k] + by_height[k].first;
+    sum2[k + 1] = sum2[k] + by_height[k].first * by_height[k].first;
+  }
+  // 1. The two classes: Otsu's split, which maximises w0 w1 (mean1 - mean0)².
+  size_t split = 0;
+  double best = -1.0;
+  for (size_t k = static_cast<size_t>(min_cells); k + min_cells <= n; ++k) {
+    const double m0 = sum[k] / k, m1 = (sum[n] - sum[k]) / (n - k);
+    const double between = static_cast<double>(k) * (n - k) * (m1 - m0) * (m1 - m0);
+    if (between > best) {
+      best = between;
+      split = k;
+    }
+  }
+  if (split == 0) return {};
+  auto spread = [&](size_t begin, size_t end) {
+    const double count = static_cast<double>(end - begin);
+    const double mean = (sum[end] - sum[begin]) / count;
+    return std::sqrt(std::max(0.0, (sum2[end] - sum2[begin]) / count - mean * mean));
+  };
+  const double gap = (sum[n] - sum[split]) / (n - split) - sum[split] / split;
+  if (gap < kMinGap || gap < kMinGapPerSpread * std::max(spread(0, split), spread(split, n))) {
+    return {};
+  }
+  // 2. Two layers leave a valley between their peaks: a smoothed histogram of 2 mm bins falls
+  //    between the highest bin of either class to half the lower of the two (one noisy plane,
+  //    or a plane fitted with a tilt, whose residuals spread evenly, has none). The layers
+  //    part at the valley's lowest bin (the first of equals).
+  const double lowest = by_height.front().first;
+  auto bin_of = [&](double h) {
+    return std::min(kMaxBins - 1, static_cast<int>((h - lowest) / kBin));
+  };
+  std::vector<double> counts(kMaxBins, 0.0);
+  for (const auto& [h, cell] : by_height) counts[bin_of(h)] += 1.0;
+  std::vector<double> hist(kMaxBins, 0.0);
+  for (int b = 0; b < kMaxBins; ++b) {
+    hist[b] = 0.5 * counts[b] + 0.25 * ((b > 0 ? counts[b - 1] : 0.0) +
+                                        (b + 1 < kMaxBins ? counts[b + 1] : 0.0));
+  }
+  // A class's peak is its highest local maximum: the slope down from the other class's peak
+  // that reaches across the split is none.
+  const int split_bin = bin_of(by_height[split].first);
+  auto peak_within = [&](int begin, int end) {
+    int peak = -1;
+    for (int b = begin; b < end; ++b) {
+      const bool local_max = (b == 0 || hist[b] >= hist[b - 1]) &&
+                             (b + 1 == kMaxBins || hist[b] >= hist[b + 1]);
+      if (local_max && hist[b] > 0.0 && (peak < 0 || hist[b] > hist[peak])) peak = b;
+    }
+    return peak;
+  };
+  const int back_peak = peak_within(0, split_bin + 1);
+  const int front_peak = peak_within(split_bin, kMaxBins);
+  if (back_peak < 0 || front_peak <= back_peak) return {};
+  const int valley = static_cast<int>(
+      std::min_element(hist.begin() + back_peak, hist.begin() + front_peak + 1) - hist.begin());
+  if (hist[valley] > kMaxValleyPerPeak * std::min(hist[back_peak], hist[front_peak])) return {};
+  // 3. Each layer large enough for a plane.
+  std::vector<int> front;
+  size_t back_count = 0;
+  double front_area = 0.0;
+  // Footprint of a cell: step² z² / (fx fy) over the cosine of the viewing angle.
+  const double cell_pixels = static_cast<double>(grid.step) * grid.step;
+  const double pixel_area_per_m2 = 1.0 / (static_cast<double>(grid.fx) * grid.fy);
+  for (const auto& [h, cell] : by_height) {
+    if (bin_of(h) <= valley) {
+      ++back_count;
+      continue;
+    }
+    const Eigen::Vector3f& p = grid.points[cell];
+    const double view = std::max(0.2f, std::abs(normal.dot(p.normalized())));
+    front_area += cell_pixels * p.z() * p.z() * pixel_area_per_m2 / view;
+    front.push_back(cell);
+  }
+  const size_t min_count = static_cast<size_t>(min_cells);
+  if (back_count < min_count || front.size() < min_count || front_area < min_area) {
+    return {};
+  }
+  std::sort(front.begin(), front.end());
+  return front;
+}
+
 std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
                                                const PlaneSearchOptions& options,
                                                const Eigen::Vector3f& known_up) {
@@ -643,19 +742,48 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     }
     // A curved surface (a bowl, a large cylinder) has no plane through most of its cells.
     if (!fit.ok || 5 * core.size() < 2 * fitted) return rest_of_region();
+    // A plane that cannot be horizontal (its normal further from up than a horizontal one's
+    // may be) takes what lies in front of it only within the front tolerance: a board in
+    // front of its wall, and the flat things on the board, stay out of the wall's fit.
+    auto maybe_vertical = [&]() { return std::abs(fit.normal.dot(up_guess)) < cos_up_guess; };
+    // Beyond about 1.2 m a pin board and its wall (1.5 cm behind it) are within the tolerance
+    // of one smooth region, and its fit lies between them: the board then stands out of it and
+    // joins whatever hangs on it. Keep the back layer; the front one is tried on its own.
+    std::vector<int> front_layer;
+    if (maybe_vertical()) {
+      front_layer = internal::FrontLayer(grid, core, fit.normal, fit.d, options.min_plane_cells,
+                                         options.min_plane_area);
+      if (!front_layer.empty()) {
+        for (int c : front_layer) in_seed[c] = 1;
+        std::vector<int> back;
+        for (int c : core) {
+          if (!in_seed[c]) back.push_back(c);
+        }
+        for (int c : front_layer) in_seed[c] = 0;
+        fit = FitPlane(grid, back);
+        if (!fit.ok) return front_layer;
+      }
+    }
+    // What to try next: the rest of a bent region, and a front layer the plane did not take.
+    auto rest_and_front = [&]() {
+      std::vector<int> rest = rest_of_region();
+      for (int c : front_layer) {
+        if (!claimed[c]) rest.push_back(c);
+      }
+      std::sort(rest.begin(), rest.end());
+      rest.erase(std::unique(rest.begin(), rest.end()), rest.end());
+      return rest;
+    };
     std::vector<int> inliers;
     for (int iteration = 0; iteration < 2; ++iteration) {
       inliers.clear();
-      // A plane that cannot be horizontal (its normal further from up than a horizontal one's
-      // may be) takes what lies in front of it only within the front tolerance: a board in
-      // front of its wall, and the flat things on the board, stay out of the wall's fit.
-      const bool maybe_vertical = std::abs(fit.normal.dot(up_guess)) < cos_up_guess;
+      const bool vertical_fit = maybe_vertical();
       for (int c = 0; c < n; ++c) {
         if (claimed[c] || !grid.Valid(c)) continue;
         const Eigen::Vector3f& p = grid.points[c];
         const float h = fit.normal.dot(p) + fit.d;
-        if ((maybe_vertical && h > 0.0f) ? h >= PlaneTolerance(tol_abs, tol_front_m2, p.z())
-                                         : std::abs(h) > PlaneTolerance(tol_abs, tol_m2, p.z())) {
+        if ((vertical_fit && h > 0.0f) ? h >= PlaneTolerance(tol_abs, tol_front_m2, p.z())
+                                       : std::abs(h) > PlaneTolerance(tol_abs, tol_m2, p.z())) {
           continue;
         }
         if (grid.HasNormal(c) && grid.normals[c].dot(fit.normal) < cos_inlier) continue;
@@ -666,13 +794,13 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       if (!refit.ok) break;
       fit = refit;
     }
-    if (static_cast<int>(inliers.size()) < options.min_plane_cells) return rest_of_region();
+    if (static_cast<int>(inliers.size()) < options.min_plane_cells) return rest_and_front();
 
     DetectedPlane plane = PlaneWithHull(grid, inliers, fit.normal, fit.d, fit.centroid);
-    if (plane.hull.size() < 3 || plane.area < options.min_plane_area) return rest_of_region();
+    if (plane.hull.size() < 3 || plane.area < options.min_plane_area) return rest_and_front();
     for (int c : inliers) claimed[c] = 1;
     planes.push_back(std::move(plane));
-    return rest_of_region();
+    return rest_and_front();
   };
   // A bent region holds a few surfaces at most: what is left after its first try is tried
   // again as a region of its own, bent or not.

@@ -97,6 +97,16 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
                                                const PlaneSearchOptions& options,
                                                const Eigen::Vector3f& up);
 
+// The front of two parallel layers among `cells` (a pin board 1.5 cm in front of its wall,
+// both within one smooth region's tolerance), given the plane (unit normal towards the camera,
+// d) fitted through both: Otsu's two classes of the cells' signed distances must lie at least
+// 8 mm and 3 times either class's spread apart (one noisy plane splits at about 2.7), and a
+// smoothed histogram of the distances must fall between the classes' peaks to half the lower
+// one. The layers part at that valley; each must hold min_cells cells and the front one cover
+// min_area m². Otherwise empty. The cells come in ascending order.
+std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
+                            const Eigen::Vector3f& normal, float d, int min_cells, double min_area);
+
 // Removes the planes that are large flat faces of objects standing on a larger horizontal
 // support (PlaneSearchOptions::min_support_spacing): horizontal ones less than `min_spacing`
 // above it over its hull, vertical ones with 95% of their cells between `slack` below it and

@@ -302,6 +302,72 @@ TEST(DetectSupportPlanes, FindsTheBackOfACornerWithNoFloorInView) {
   EXPECT_GE(back.inliers, 60u * 80u);
 }
 
+// A wall 2.5 m away facing the camera (normal -z), 100 x 80 cells 2 cm apart, its depths
+// perturbed by `depth_of(row, col, noise)`, noise a fixed pseudo-random value in [-1, 1].
+template <typename DepthOf>
+CellGrid WallCells(DepthOf depth_of) {
+  CellGrid g = EmptyGrid(100, 80);
+  uint32_t state = 12345u;
+  for (int r = 0; r < g.rows; ++r) {
+    for (int c = 0; c < g.cols; ++c) {
+      state = state * 1664525u + 1013904223u;
+      const float noise = static_cast<float>(state >> 8) / static_cast<float>(1u << 23) - 1.0f;
+      const int i = r * g.cols + c;
+      g.points[i] = {0.02f * static_cast<float>(c - 50), 0.02f * static_cast<float>(r - 40),
+                     depth_of(r, c, noise)};
+      g.normals[i] = {0.0f, 0.0f, -1.0f};
+    }
+  }
+  return g;
+}
+
+std::vector<int> AllCells(const CellGrid& g) {
+  std::vector<int> cells(g.size());
+  for (int i = 0; i < g.size(); ++i) cells[i] = i;
+  return cells;
+}
+
+// The fit through both layers, as a smooth region's plane would lie: the mean depth.
+float MeanDepth(const CellGrid& g) {
+  double sum = 0.0;
+  for (const Eigen::Vector3f& p : g.points) sum += p.z();
+  return static_cast<float>(sum / g.size());
+}
+
+// A pin board (columns 20-69, rows 10-49: 1 m x 0.8 m) 1.5 cm in front of its wall, cell
+// noise +-4 mm: the board's cells are the front layer, whatever the fit between the two.
+TEST(FrontLayer, APinBoardIsTheFrontLayerOfItsWall) {
+  auto on_board = [](int r, int c) { return c >= 20 && c < 70 && r >= 10 && r < 50; };
+  const CellGrid g = WallCells([&](int r, int c, float noise) {
+    return 2.5f - (on_board(r, c) ? 0.015f : 0.0f) + 0.004f * noise;
+  });
+  const Eigen::Vector3f normal(0.0f, 0.0f, -1.0f);  // towards the camera: n·p + d > 0 in front
+  const std::vector<int> front = FrontLayer(g, AllCells(g), normal, MeanDepth(g), 50, 0.1);
+  ASSERT_EQ(front.size(), 50u * 40u);
+  for (int c : front) EXPECT_TRUE(on_board(c / g.cols, c % g.cols)) << c;
+  EXPECT_TRUE(std::is_sorted(front.begin(), front.end()));
+  // Too small a board (0.1 m² needs 250 cells here), or too few cells, is no layer.
+  EXPECT_TRUE(FrontLayer(g, AllCells(g), normal, MeanDepth(g), 50, 0.9).empty());
+  EXPECT_TRUE(FrontLayer(g, AllCells(g), normal, MeanDepth(g), 2001, 0.1).empty());
+}
+
+// One noisy plane splits anywhere at about 2.7 of its spread, and a plane fitted with a tilt
+// (its residuals spread evenly) at about 3.5 but leaves no valley: neither has two layers. Nor
+// do two layers only 6 mm apart.
+TEST(FrontLayer, OneNoisyOrTiltedPlaneOrAThinPosterIsNoLayer) {
+  const Eigen::Vector3f normal(0.0f, 0.0f, -1.0f);
+  const CellGrid noisy = WallCells([](int, int, float noise) { return 2.5f + 0.02f * noise; });
+  EXPECT_TRUE(FrontLayer(noisy, AllCells(noisy), normal, MeanDepth(noisy), 50, 0.1).empty());
+  const CellGrid tilted = WallCells([](int, int c, float noise) {
+    return 2.5f + 0.0008f * static_cast<float>(c - 50) + 0.001f * noise;
+  });
+  EXPECT_TRUE(FrontLayer(tilted, AllCells(tilted), normal, MeanDepth(tilted), 50, 0.1).empty());
+  const CellGrid poster = WallCells([](int r, int c, float noise) {
+    return 2.5f - (c >= 20 && c < 70 && r >= 10 && r < 50 ? 0.006f : 0.0f) + 0.0005f * noise;
+  });
+  EXPECT_TRUE(FrontLayer(poster, AllCells(poster), normal, MeanDepth(poster), 50, 0.1).empty());
+}
+
 TEST(SegmentCells, TheInsideOfABowlIsOneSegment) {
   // Radius 8 cm, 1.2 cm of arc per column (8.6°): across the three columns a concave edge
   // compares, the normals turn by 26°, more than concave_angle_deg.
