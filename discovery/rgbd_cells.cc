@@ -746,7 +746,7 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     // may be) takes what lies in front of it only within the front tolerance: a board in
     // front of its wall, and the flat things on the board, stay out of the wall's fit.
     auto maybe_vertical = [&]() { return std::abs(fit.normal.dot(up_guess)) < cos_up_guess; };
-    // Beyond about 1.2 m a pin board and its wall (1.5 cm behind it) are within the tolerance
+    // From about 1.5 m on a pin board and its wall (1.5 cm behind it) are within the tolerance
     // of one smooth region, and its fit lies between them: the board then stands out of it and
     // joins whatever hangs on it. Keep the back layer; the front one is tried on its own.
     std::vector<int> front_layer;
