@@ -475,6 +475,16 @@ DetectedPlane PlaneWithHull(const CellGrid& grid, const std::vector<int>& inlier
   return plane;
 }
 
+// Footprint of a cell at `p` on a surface facing `facing`, m²: step² z² / (fx fy) over the
+// cosine of the viewing angle (at least 0.2).
+double CellFootprint(const CellGrid& grid, const Eigen::Vector3f& p,
+                     const Eigen::Vector3f& facing) {
+  const double cell_pixels = static_cast<double>(grid.step) * grid.step;
+  const double pixel_area_per_m2 = 1.0 / (static_cast<double>(grid.fx) * grid.fy);
+  const float view = std::max(0.2f, std::abs(facing.dot(p.normalized())));
+  return cell_pixels * p.z() * p.z() * pixel_area_per_m2 / view;
+}
+
 // Among the cells of a region whose normals lie within acos(cos_up) of `up`, those within
 // acos(cos_agree) of their most common normal: the normal of up to 256 evenly spaced such cells
 // that most of up to 2048 evenly spaced ones agree with (ties: the first).
@@ -587,17 +597,12 @@ std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
   std::vector<int> front;
   size_t back_count = 0;
   double front_area = 0.0;
-  // Footprint of a cell: step² z² / (fx fy) over the cosine of the viewing angle.
-  const double cell_pixels = static_cast<double>(grid.step) * grid.step;
-  const double pixel_area_per_m2 = 1.0 / (static_cast<double>(grid.fx) * grid.fy);
   for (const auto& [h, cell] : by_height) {
     if (bin_of(h) <= valley) {
       ++back_count;
       continue;
     }
-    const Eigen::Vector3f& p = grid.points[cell];
-    const double view = std::max(0.2f, std::abs(normal.dot(p.normalized())));
-    front_area += cell_pixels * p.z() * p.z() * pixel_area_per_m2 / view;
+    front_area += CellFootprint(grid, grid.points[cell], normal);
     front.push_back(cell);
   }
   const size_t min_count = static_cast<size_t>(min_cells);
@@ -670,8 +675,6 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
                    [](const auto& a, const auto& b) { return a.size() > b.size(); });
 
   // 2. Fit each large region, gather every cell on its plane, refit, keep the large ones.
-  const double cell_pixels = static_cast<double>(grid.step) * grid.step;
-  const double pixel_area_per_m2 = 1.0 / (static_cast<double>(grid.fx) * grid.fy);
   std::vector<uint8_t> claimed(n, 0);
   std::vector<DetectedPlane> planes;
   // A smooth region can bend round a concave crease, through the blended normals along it (a
@@ -688,11 +691,8 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     double approx_area = 0.0;
     for (int c : region) {
       already += claimed[c];
-      // Footprint of a cell: step² z² / (fx fy) over the cosine of the viewing angle. Used only
-      // to skip regions far too small before the full sweep.
-      const Eigen::Vector3f& p = grid.points[c];
-      const float view = std::max(0.2f, std::abs(grid.normals[c].dot(p.normalized())));
-      approx_area += cell_pixels * p.z() * p.z() * pixel_area_per_m2 / view;
+      // Used only to skip regions far too small before the full sweep.
+      approx_area += CellFootprint(grid, grid.points[c], grid.normals[c]);
     }
     if (2 * already > static_cast<int>(region.size())) return std::vector<int>{};
     if (approx_area < 0.5 * options.min_plane_area) return std::vector<int>{};
@@ -751,8 +751,8 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     // joins whatever hangs on it. Keep the back layer; the front one is tried on its own.
     std::vector<int> front_layer;
     if (maybe_vertical()) {
-      front_layer = internal::FrontLayer(grid, core, fit.normal, fit.d, options.min_plane_cells,
-                                         options.min_plane_area);
+      front_layer = FrontLayer(grid, core, fit.normal, fit.d, options.min_plane_cells,
+                               options.min_plane_area);
       if (!front_layer.empty()) {
         for (int c : front_layer) in_seed[c] = 1;
         std::vector<int> back;
