@@ -348,6 +348,73 @@ TEST(DetectSupportPlanes, APinBoardLeftOfTheWallsSeedIsAPlaneOfItsOwn) {
   EXPECT_TRUE(board);
 }
 
+// A shelf compartment seen from the front: its back (1 m away, columns 40-99) bends round 9.7
+// cm radii (20 columns of 4.5° each side) into two side panels coming towards the camera (20
+// columns each). On the back hangs a board (columns 48-91, rows 10-69) turned 5° about the
+// vertical, from 0.5 cm in front of the back at its left edge to 3.4 cm at its right: its
+// distances to the back's fit spread evenly, so FrontLayer finds no layer. One bent region of
+// four surfaces; the board has more cells than either side.
+CellGrid CompartmentWithABoard() {
+  constexpr float kSpacing = 0.0076f;
+  constexpr float kRadius = 0.097f;
+  constexpr float kTurn = 0.0785f;  // radians per bend column
+  const float kBoardSlope = std::tan(5.0f * static_cast<float>(M_PI) / 180.0f);
+  CellGrid g = EmptyGrid(140, 80);
+  for (int r = 0; r < g.rows; ++r) {
+    for (int c = 0; c < g.cols; ++c) {
+      // The left half mirrors the right: m counts columns from the back's middle outwards.
+      const bool right = c >= 70;
+      const int m = right ? c - 70 : 69 - c;  // 0-29 back, 30-49 bend, 50-69 side
+      Eigen::Vector3f p;
+      float phi = 0.0f;
+      if (m < 30) {
+        p = {kSpacing * (static_cast<float>(m) + 0.5f), 0.0f, 1.0f};
+      } else if (m < 50) {
+        phi = kTurn * static_cast<float>(m - 29);
+        p = {kSpacing * 30.0f + kRadius * std::sin(phi), 0.0f, 1.0f - kRadius + kRadius * std::cos(phi)};
+      } else {
+        phi = 0.5f * static_cast<float>(M_PI);
+        p = {kSpacing * 30.0f + kRadius, 0.0f, 1.0f - kRadius - kSpacing * static_cast<float>(m - 49)};
+      }
+      Eigen::Vector3f normal(-std::sin(phi), 0.0f, -std::cos(phi));
+      if (!right) {
+        p.x() = -p.x();
+        normal.x() = -normal.x();
+      }
+      p.y() = kSpacing * static_cast<float>(r - 40);
+      if (r >= 10 && r <= 69 && c >= 48 && c <= 91) {
+        p.z() -= 0.005f + kBoardSlope * kSpacing * static_cast<float>(c - 48);
+        normal = Eigen::Vector3f(kBoardSlope, 0.0f, -1.0f).normalized();
+      }
+      g.points[r * g.cols + c] = p;
+      g.normals[r * g.cols + c] = normal;
+    }
+  }
+  return g;
+}
+
+// The back's plane leaves the board; were the board tried next, as the region's second try,
+// the region's three would end before its second side. It is tried after the regions: the back,
+// both sides and the board are planes.
+TEST(DetectSupportPlanes, APieceLeftTakesNoTryFromTheRegionsOtherSurfaces) {
+  const std::vector<DetectedPlane> planes =
+      DetectSupportPlanes(CompartmentWithABoard(), PlaneSearchOptions{}, Eigen::Vector3f::Zero());
+  bool back = false, board = false, left = false, right = false;
+  for (const DetectedPlane& p : planes) {
+    const Eigen::Vector3f& n = p.plane.normal;
+    // The back's fit leans a little towards the board's near edge.
+    back |= n.dot(Eigen::Vector3f(0.0f, 0.0f, -1.0f)) > 0.999f &&
+            std::abs(p.plane.HeightOf({0.0f, 0.0f, 1.0f})) < 0.01f;
+    board |= std::abs(n.dot(Eigen::Vector3f(0.0872f, 0.0f, -0.9962f))) > 0.999f;  // turned 5°
+    left |= n.dot(Eigen::Vector3f(1.0f, 0.0f, 0.0f)) > 0.999f;
+    right |= n.dot(Eigen::Vector3f(-1.0f, 0.0f, 0.0f)) > 0.999f;
+  }
+  EXPECT_TRUE(back);
+  EXPECT_TRUE(board);
+  EXPECT_TRUE(left);
+  EXPECT_TRUE(right);
+}
+
 // Three frames (22 x 22 cells, 0.03 m² each, 1.5 cm thick) hang apart on the shelf corner's
 // back, their edge cells halfway, so they grow one region with it. The back's plane leaves
 // them: three pieces, each too small for a plane, though their outline together would pass
