@@ -716,8 +716,6 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   // with no up-facing cells (a shelf's back bending into its sides) is tried from its most
   // common normal of any direction.
   std::vector<uint8_t> in_seed(n, 0);
-  // Pieces of seeds that their planes left, to try once the regions are done.
-  std::vector<std::vector<int>> pieces_left;
   // Tries one region: from its plane, or when bent from its dominant up-facing normal.
   // Returns what is left of a bent region for another try.
   auto try_region = [&](const std::vector<int>& region) {
@@ -744,13 +742,11 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       fit = FitPlane(grid, seed);
     }
     if (!fit.ok) return std::vector<int>{};
-    // The seed is not tried again. But after a plane, the largest piece it left of the seed is
-    // tried later as a region of its own, when it could make a plane: a pin board shares its
-    // wall's normal, so it is in the wall's seed, but stands out of the wall's front tolerance.
-    // Not the scattered rest of a seed (notepads on a board that the wall's fit took in), nor a
-    // few cells along the plane's edges. Later, so that it takes none of the tries that the
-    // region's other surfaces need (the flat top of a tray left by the worktop's plane, tried
-    // second, left the wall behind it none).
+    // The seed is not tried again, except after a plane the largest piece it left when that
+    // could make a plane of its own: a pin board shares its wall's normal, so it is in the
+    // wall's seed, but stands out of the wall's front tolerance. Not the scattered rest of a
+    // seed (notepads on a board that the wall's fit took in), nor a few cells along the plane's
+    // edges: either would only take the try that the region's next surface needs.
     bool plane_found = false;
     auto rest_of_region = [&]() {
       std::vector<int> rest;
@@ -766,12 +762,13 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       for (int c : seed) in_seed[c] = 0;
       if (static_cast<int>(seed_left.size()) < options.min_plane_cells) return rest;
       std::sort(seed_left.begin(), seed_left.end());
-      std::vector<int> piece = LargestPiece(grid, seed_left);
+      const std::vector<int> piece = LargestPiece(grid, seed_left);
       double piece_area = 0.0;
       for (int c : piece) piece_area += CellFootprint(grid, grid.points[c], grid.normals[c]);
       if (static_cast<int>(piece.size()) >= options.min_plane_cells &&
           piece_area >= 0.5 * options.min_plane_area) {
-        pieces_left.push_back(std::move(piece));
+        rest.insert(rest.end(), piece.begin(), piece.end());
+        std::sort(rest.begin(), rest.end());
       }
       return rest;
     };
@@ -861,18 +858,13 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
   // A bent region holds a few surfaces at most: what is left after its first try is tried
   // again as a region of its own, bent or not.
   constexpr int kTriesPerRegion = 3;
-  auto try_with_its_rest = [&](std::vector<int> rest) {
+  for (const std::vector<int>& region : regions) {
+    std::vector<int> rest = region;
     for (int tries = 0; tries < kTriesPerRegion &&
                         static_cast<int>(rest.size()) >= options.min_plane_cells;
          ++tries) {
       rest = try_region(rest);
     }
-  };
-  for (const std::vector<int>& region : regions) try_with_its_rest(region);
-  // A piece's own plane may leave another piece; each plane claims cells, so they run out.
-  for (size_t k = 0; k < pieces_left.size(); ++k) {
-    std::vector<int> piece = std::move(pieces_left[k]);
-    try_with_its_rest(std::move(piece));
   }
   std::stable_sort(planes.begin(), planes.end(), [](const DetectedPlane& a, const DetectedPlane& b) {
     return a.plane.inliers > b.plane.inliers;
