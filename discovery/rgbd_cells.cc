@@ -517,38 +517,6 @@ std::vector<int> DominantNormalCells(const CellGrid& grid, const std::vector<int
   return agreeing;
 }
 
-// The largest 4-connected piece of `cells` (ascending cell indices) in the grid, ascending;
-// of equal pieces the first in raster order.
-std::vector<int> LargestPiece(const CellGrid& grid, const std::vector<int>& cells) {
-  std::vector<int32_t> piece(grid.size(), -2);  // -2: not in cells, -1: not reached yet
-  for (int c : cells) piece[c] = -1;
-  std::vector<int> best, current, stack;
-  int32_t next_piece = 0;
-  for (int start : cells) {
-    if (piece[start] != -1) continue;
-    current.clear();
-    stack.assign(1, start);
-    piece[start] = next_piece;
-    while (!stack.empty()) {
-      const int c = stack.back();
-      stack.pop_back();
-      current.push_back(c);
-      const int row = c / grid.cols, col = c % grid.cols;
-      for (int j : {col > 0 ? c - 1 : -1, col + 1 < grid.cols ? c + 1 : -1,
-                    row > 0 ? c - grid.cols : -1, row + 1 < grid.rows ? c + grid.cols : -1}) {
-        if (j >= 0 && piece[j] == -1) {
-          piece[j] = next_piece;
-          stack.push_back(j);
-        }
-      }
-    }
-    ++next_piece;
-    if (current.size() > best.size()) best.swap(current);
-  }
-  std::sort(best.begin(), best.end());
-  return best;
-}
-
 }  // namespace
 
 std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
@@ -742,34 +710,14 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
       fit = FitPlane(grid, seed);
     }
     if (!fit.ok) return std::vector<int>{};
-    // The seed is not tried again, except after a plane the largest piece it left when that
-    // could make a plane of its own: a pin board shares its wall's normal, so it is in the
-    // wall's seed, but stands out of the wall's front tolerance. Not the scattered rest of a
-    // seed (notepads on a board that the wall's fit took in), nor a few cells along the plane's
-    // edges: either would only take the try that the region's next surface needs.
-    bool plane_found = false;
     auto rest_of_region = [&]() {
       std::vector<int> rest;
       if (!bent) return rest;
-      std::vector<int> seed_left;
-      for (int c : seed) {
-        in_seed[c] = 1;
-        if (plane_found && !claimed[c]) seed_left.push_back(c);
-      }
+      for (int c : seed) in_seed[c] = 1;
       for (int c : region) {
         if (!claimed[c] && !in_seed[c]) rest.push_back(c);
       }
       for (int c : seed) in_seed[c] = 0;
-      if (static_cast<int>(seed_left.size()) < options.min_plane_cells) return rest;
-      std::sort(seed_left.begin(), seed_left.end());
-      const std::vector<int> piece = LargestPiece(grid, seed_left);
-      double piece_area = 0.0;
-      for (int c : piece) piece_area += CellFootprint(grid, grid.points[c], grid.normals[c]);
-      if (static_cast<int>(piece.size()) >= options.min_plane_cells &&
-          piece_area >= 0.5 * options.min_plane_area) {
-        rest.insert(rest.end(), piece.begin(), piece.end());
-        std::sort(rest.begin(), rest.end());
-      }
       return rest;
     };
     // Smooth regions can creep over rounded edges onto objects: trim the region to a band
@@ -852,7 +800,6 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
     if (plane.hull.size() < 3 || plane.area < options.min_plane_area) return rest_and_front();
     for (int c : inliers) claimed[c] = 1;
     planes.push_back(std::move(plane));
-    plane_found = true;
     return rest_and_front();
   };
   // A bent region holds a few surfaces at most: what is left after its first try is tried

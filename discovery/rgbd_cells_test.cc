@@ -302,84 +302,6 @@ TEST(DetectSupportPlanes, FindsTheBackOfACornerWithNoFloorInView) {
   EXPECT_GE(back.inliers, 60u * 80u);
 }
 
-// The shelf corner's back carries a pin board (columns 8-51, rows 18-61: 0.11 m²) 1.5 cm in
-// front of it, and on the board a frame 2.5 cm thick (columns 20-39, rows 30-49). The board's
-// edge cells lie halfway between (a 4-pixel cell across an edge averages both sides), so back
-// and board grow one smooth region with the bend and the side; the frame's step parts it.
-CellGrid ShelfCornerWithABoard() {
-  CellGrid g = ShelfCorner();
-  auto inside = [](int r, int c, int r0, int r1, int c0, int c1) {
-    return r >= r0 && r <= r1 && c >= c0 && c <= c1;
-  };
-  uint32_t state = 12345u;
-  for (int r = 0; r < g.rows; ++r) {
-    for (int c = 0; c < 60; ++c) {
-      state = state * 1664525u + 1013904223u;
-      const float noise = static_cast<float>(state >> 8) / static_cast<float>(1u << 23) - 1.0f;
-      float front = 0.0f;
-      if (inside(r, c, 18, 61, 8, 51)) {
-        front = inside(r, c, 30, 49, 20, 39) ? 0.04f : 0.015f;
-      } else if (inside(r, c, 17, 62, 7, 52)) {
-        front = 0.0075f;  // the board's edge cells
-      }
-      g.points[r * g.cols + c].z() -= front + 0.002f * noise;
-    }
-  }
-  return g;
-}
-
-// The region is bent and has no up-facing cells, so it is tried from its most common normal:
-// the back's, which the board shares. The back's plane takes the back; the board stands out of
-// its front tolerance. Its cells cover less than min_plane_area round the frame (0.09 m²), so
-// FrontLayer leaves it, but its outline holds more: being one piece, it is tried again, and is
-// a plane of its own 1.5 cm in front of the back.
-TEST(DetectSupportPlanes, APinBoardLeftOfTheWallsSeedIsAPlaneOfItsOwn) {
-  const CellGrid g = ShelfCornerWithABoard();
-  const std::vector<DetectedPlane> planes =
-      DetectSupportPlanes(g, PlaneSearchOptions{}, Eigen::Vector3f::Zero());
-  bool back = false, board = false;
-  for (const DetectedPlane& p : planes) {
-    if (!p.plane.vertical || p.plane.normal.dot(Eigen::Vector3f(0.0f, 0.0f, -1.0f)) < 0.999f) continue;
-    const float h = p.plane.HeightOf({0.0f, 0.0f, 1.0f});  // a point on the back
-    back |= std::abs(h) < 0.003f;
-    board |= std::abs(h + 0.015f) < 0.003f;
-  }
-  EXPECT_TRUE(back);
-  EXPECT_TRUE(board);
-}
-
-// Three frames (22 x 22 cells, 0.03 m² each, 1.5 cm thick) hang apart on the shelf corner's
-// back, their edge cells halfway, so they grow one region with it. The back's plane leaves
-// them: three pieces, each too small for a plane, though their outline together would pass
-// min_plane_area. They are not tried again (a plane through them would take them in), and the
-// back is the one plane facing the camera.
-TEST(DetectSupportPlanes, FramesLeftApartOfTheWallsSeedAreNoPlane) {
-  CellGrid g = ShelfCorner();
-  const int corners[3][2] = {{10, 4}, {10, 32}, {48, 18}};  // first row, first column
-  for (int r = 0; r < g.rows; ++r) {
-    for (int c = 0; c < 60; ++c) {
-      float front = 0.0f;
-      for (const auto& [r0, c0] : corners) {
-        if (r >= r0 && r < r0 + 22 && c >= c0 && c < c0 + 22) {
-          front = 0.015f;
-        } else if (r >= r0 - 1 && r <= r0 + 22 && c >= c0 - 1 && c <= c0 + 22) {
-          front = std::max(front, 0.0075f);
-        }
-      }
-      g.points[r * g.cols + c].z() -= front;
-    }
-  }
-  const std::vector<DetectedPlane> planes =
-      DetectSupportPlanes(g, PlaneSearchOptions{}, Eigen::Vector3f::Zero());
-  int facing = 0;
-  for (const DetectedPlane& p : planes) {
-    if (p.plane.normal.dot(Eigen::Vector3f(0.0f, 0.0f, -1.0f)) < 0.99f) continue;
-    ++facing;
-    EXPECT_NEAR(p.plane.HeightOf({0.0f, 0.0f, 1.0f}), 0.0f, 0.003f) << "a plane through the frames";
-  }
-  EXPECT_EQ(facing, 1);
-}
-
 // A wall 2.5 m away facing the camera (normal -z), 100 x 80 cells 2 cm apart, its depths
 // perturbed by `depth_of(row, col, noise)`, noise a fixed pseudo-random value in [-1, 1].
 template <typename DepthOf>
@@ -437,7 +359,7 @@ TEST(FrontLayer, OneNoisyOrTiltedPlaneOrAThinPosterIsNoLayer) {
   const CellGrid noisy = WallCells([](int, int, float noise) { return 2.5f + 0.02f * noise; });
   EXPECT_TRUE(FrontLayer(noisy, AllCells(noisy), normal, MeanDepth(noisy), 50, 0.1).empty());
   const CellGrid tilted = WallCells([](int, int c, float noise) {
-    return 2.5f + 0.0008f * static_cast<float>(c - 50) + 0.004f * noise;
+    return 2.5f + 0.0008f * static_cast<float>(c - 50) + 0.001f * noise;
   });
   EXPECT_TRUE(FrontLayer(tilted, AllCells(tilted), normal, MeanDepth(tilted), 50, 0.1).empty());
   const CellGrid poster = WallCells([](int r, int c, float noise) {
