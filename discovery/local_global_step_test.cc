@@ -190,6 +190,24 @@ TEST(JoinHoveringParts, AKettlesHandleJoinsTheBodyItArchesOver) {
   EXPECT_EQ(ClustersAfterJoining(body_centre, body_size, {0.2f, 0.0f, kTableZ + 0.2f}, handle_size), 2u);
 }
 
+TEST(JoinHoveringParts, APlantsFoliageJoinsThePotItRestsOn) {
+  // A 10 cm pot (13 cm wide) under 19 cm of foliage whose visible bottom is 2 cm over the rim.
+  const Eigen::Vector3f pot_centre(0.0f, 0.0f, kTableZ + 0.05f);
+  const Eigen::Vector3f pot_size(0.13f, 0.13f, 0.1f);
+  const Eigen::Vector3f foliage_size(0.19f, 0.19f, 0.12f);
+  EXPECT_EQ(ClustersAfterJoining(pot_centre, pot_size, {0.01f, 0.0f, kTableZ + 0.18f}, foliage_size), 1u);
+  // Seen from higher up, less of the foliage's underside shows: 6 cm over the rim.
+  EXPECT_EQ(ClustersAfterJoining(pot_centre, pot_size, {0.01f, 0.0f, kTableZ + 0.22f}, foliage_size), 1u);
+  // Further over it than a top resting on it: 9 cm, what stands on a missed board above.
+  EXPECT_EQ(ClustersAfterJoining(pot_centre, pot_size, {0.01f, 0.0f, kTableZ + 0.25f}, foliage_size), 2u);
+  // Beside the pot, not over it.
+  EXPECT_EQ(ClustersAfterJoining(pot_centre, pot_size, {0.2f, 0.0f, kTableZ + 0.18f}, foliage_size), 2u);
+  // A wide flat piece over it is a board the planes missed, not a top.
+  EXPECT_EQ(ClustersAfterJoining(pot_centre, pot_size, {0.0f, 0.0f, kTableZ + 0.13f}, {0.4f, 0.2f, 0.02f}), 2u);
+  // Seen apart: never in the same frames.
+  EXPECT_EQ(ClustersAfterJoining(pot_centre, pot_size, {0.01f, 0.0f, kTableZ + 0.18f}, foliage_size, 5), 2u);
+}
+
 TEST(JoinHoveringParts, WhatHoversFlatAndJoinsNothingIsDroppedWhenAsked) {
   const internal::HoveringRules drop{.join = true, .drop_flat = true};
   const Eigen::Vector3f seat_centre(0.0f, 0.3f, kTableZ + 0.45f);  // a chair's seat 45 cm up

@@ -123,6 +123,10 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
                                            // (quantiles: a kettle's 4 cm measure about 2) ...
   constexpr float kMaxHandleGap = 0.05f;   // ... and at most this far (a binder on a board
                                            // stood 9 cm over one on the shelf below)
+  constexpr float kMaxCapGap = 0.08f;      // a wide top's visible bottom at most this far over
+                                           // what it rests on (a plant's foliage over its
+                                           // pot's rim: 0-3 cm in the kitchen, up to 6.6 cm
+                                           // seen from higher over an office desk)
   constexpr float kMaxTouchingShare = 0.1f;  // of its views on a support, at most this many touch it
   constexpr size_t kMinHoveringViews = 3;    // ... of which two could both have missed the board
   // A flat piece this high over its support is a seat or a board; lower, it may be the top face
@@ -244,6 +248,17 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     // A flat piece that hovers stands on no foot: it is a piece of a shelf board the frame's
     // planes missed, or furniture.
     if (flat(parts[u])) continue;
+    // What hovers just over a body that stands, wider than it and centred over it, is its top
+    // resting on it: a plant's foliage on its pot. Seen from above, the top's underside is
+    // hidden, so its visible bottom lies up to a few centimetres over the body's rim. A thing
+    // resting on a wider one (a mug on a box) is narrower than it and stays apart.
+    const int stem = nearest_beneath(u, 0.0f, kMaxCapGap, [&](const Part& l) {
+      return !l.hovers && !flat(l) && parts[u].radius > l.radius;
+    });
+    if (stem >= 0) {
+      sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(stem));
+      continue;
+    }
     const int foot = nearest_beneath(u, kMinGap, kMaxGap, flat);
     if (foot >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(foot));
   }

@@ -73,9 +73,9 @@ struct LocalStepResult {
 };
 
 namespace internal {
-// Joins clusters of `candidates` (indices) that are parts of one object held up by something
-// too thin to be a candidate: a monitor's screen on its neck above its base, a lamp's head on
-// its pole above its foot.
+// Joins clusters of `candidates` (indices) that are parts of one object: held up by something
+// too thin to be a candidate (a monitor's screen on its neck above its base, a lamp's head on
+// its pole above its foot), or a wide top resting on its body (a plant's foliage on its pot).
 //   - A cluster hovers when at least half its candidates stand on a horizontal support of their
 //     frame (Θsupport's rule, SupportBase), the median height of their bases (5% quantile)
 //     above it is at least 5 cm, and at most a tenth of those bases lie under 5 cm, of three or
@@ -90,11 +90,16 @@ namespace internal {
 //     hovering one's centre lies, no narrower than it, seen in at least half the frames of the
 //     one of the two seen in fewer; of several, the nearest below. A kettle's handle bar on a
 //     post too thin to be a candidate.
+//   - Else a hovering cluster taller than 3 cm joins the top of a body beneath it that it
+//     rests on: a cluster that does not hover, taller than 3 cm, narrower than it, whose top
+//     lies 0-8 cm below its bottom, within whose radius its centre lies, seen in at least half
+//     the frames of the one of the two seen in fewer; of several, the nearest below. A plant's
+//     foliage on its pot: seen from above, the foliage's underside is hidden.
 //   - Else a hovering cluster taller than 3 cm joins the foot beneath it: a cluster at most 3 cm
 //     tall whose top lies 2-50 cm below the hovering one's bottom, within whose radius the
 //     hovering one's centre lies, seen in at least half the frames of the one of the two seen
 //     in fewer; of several, the nearest below. Both need two candidates.
-// A thing resting on another (a mug on a book) touches it and stays apart; any other hovering
+// A thing resting on a wider one (a mug on a book) stays apart; any other hovering
 // flat piece is a shelf board the frame's planes missed or furniture, and what stands under a
 // missed board is seldom flat. Up is the mean normal of the candidates' horizontal supports in
 // the world frame; none, no joining. Each joined cluster is sorted and takes the place of its
