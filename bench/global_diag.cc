@@ -12,8 +12,12 @@
 // a summary of the first failing conjunct per pair comes between (2) and (3).
 //
 //   build/dev/bench/global_diag 'sim:kitchen?minutes=2&seed=1' [CONFIG_JSON] > /tmp/global.tsv
+//
+// Environment: WRONG_EDGE_BACKGROUND=1 also lists in (4) the edges between a partial model of
+// an object and one of the background (gt 0): how junk joins an object.
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -192,9 +196,11 @@ int main(int argc, char** argv) {
   std::printf("WRONG_EDGE\ta\tb\tgt_a\tgt_b\tobject");
   for (const auto& c : conjuncts) std::printf("\t%s", c.ToString().c_str());
   std::printf("\n");
+  const bool with_background = getenv("WRONG_EDGE_BACKGROUND") != nullptr;
   for (size_t i = 0; i < pms.size(); ++i) {
     for (size_t j = i + 1; j < pms.size(); ++j) {
-      if (gt[i] == 0 || gt[j] == 0 || gt[i] == gt[j]) continue;
+      if (gt[i] == gt[j]) continue;
+      if ((gt[i] == 0 || gt[j] == 0) && !with_background) continue;
       if (!object_of_pm.contains(pms[i].id) || !object_of_pm.contains(pms[j].id) ||
           object_of_pm.at(pms[i].id) != object_of_pm.at(pms[j].id)) {
         continue;
