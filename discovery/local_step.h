@@ -90,9 +90,9 @@ namespace internal {
 //     hovering one's centre lies, no narrower than it, seen in at least half the frames of the
 //     one of the two seen in fewer; of several, the nearest below. A kettle's handle bar on a
 //     post too thin to be a candidate.
-//   - Else a hovering cluster taller than 3 cm joins the top of a body beneath it that it
-//     rests on: a cluster that does not hover, taller than 3 cm, narrower than it, whose top
-//     lies 0-8 cm below its bottom, within whose radius its centre lies, seen in at least half
+//   - Else a hovering cluster taller than 3 cm is the top of a body it rests on, and joins
+//     it: a cluster that does not hover, taller than 3 cm, narrower than it, whose top lies
+//     0-8 cm below its bottom, within whose radius its centre lies, seen in at least half
 //     the frames of the one of the two seen in fewer; of several, the nearest below. A plant's
 //     foliage on its pot: seen from above, the foliage's underside is hidden.
 //   - Else a hovering cluster taller than 3 cm joins the foot beneath it: a cluster at most 3 cm
