@@ -265,6 +265,7 @@ void to_json(nlohmann::json& j, const PlaneCandidateGenerator::Options& o) {
        {"max_height", o.max_height},
        {"max_height_vertical", o.max_height_vertical},
        {"join_container_insides", o.join_container_insides},
+       {"split_stacked_layers", o.split_stacked_layers},
        {"min_cut_edges", o.min_cut_edges},
        {"min_cut_rise", o.min_cut_rise}};
 }
@@ -272,13 +273,15 @@ void to_json(nlohmann::json& j, const PlaneCandidateGenerator::Options& o) {
 void from_json(const nlohmann::json& j, PlaneCandidateGenerator::Options& o) {
   RejectUnknownKeys(j,
                     {"segmentation", "planes", "max_height", "max_height_vertical",
-                     "join_container_insides", "min_cut_edges", "min_cut_rise"},
+                     "join_container_insides", "split_stacked_layers", "min_cut_edges",
+                     "min_cut_rise"},
                     "planes generator options");
   if (j.contains("segmentation")) from_json(j.at("segmentation"), o.segmentation);
   if (j.contains("planes")) from_json(j.at("planes"), o.planes);
   o.max_height = j.value("max_height", o.max_height);
   o.max_height_vertical = j.value("max_height_vertical", o.max_height_vertical);
   o.join_container_insides = j.value("join_container_insides", o.join_container_insides);
+  o.split_stacked_layers = j.value("split_stacked_layers", o.split_stacked_layers);
   o.min_cut_edges = j.value("min_cut_edges", o.min_cut_edges);
   o.min_cut_rise = j.value("min_cut_rise", o.min_cut_rise);
 }
@@ -365,6 +368,11 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
         break;
       }
     }
+    std::vector<int32_t> stacked;
+    if (options_.split_stacked_layers) {
+      segments =
+          internal::SplitStackedLayers(grid, seg, plane_of, planes, labels, segments, stacked);
+    }
     segments = internal::DropSegmentsRunningIntoStructure(
         grid, rise, plane_of, planes, tol_abs, tol_m2, options_.min_cut_edges,
         static_cast<float>(options_.min_cut_rise),
@@ -373,7 +381,8 @@ absl::StatusOr<std::vector<Candidate>> PlaneCandidateGenerator::Generate(
     supports.reserve(planes.size());
     for (const internal::DetectedPlane& plane : planes) supports.push_back(plane.plane);
     return internal::AssembleCandidates(frame, intrinsics, context, grid, labels, segments, kind,
-                                        supports, AssemblyFrom(seg, tol_abs, tol_m2, tol_front_m2));
+                                        supports, AssemblyFrom(seg, tol_abs, tol_m2, tol_front_m2),
+                                        stacked.empty() ? nullptr : &stacked);
   } catch (const cv::Exception& e) {
     return absl::InternalError(absl::StrCat("candidate generator 'planes': OpenCV: ", e.what()));
   }

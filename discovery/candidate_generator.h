@@ -29,7 +29,8 @@
 //   4. Segments: depth-continuous neighbours, cut at concave creases, then a colour
 //      over-segmentation whose regions merge back unless they look like separate objects
 //      (SegmentationOptions). "planes" then joins the inside of an open container to its
-//      outer wall (join_container_insides).
+//      outer wall (join_container_insides) and splits a flat thing from the flat one of
+//      another colour it lies on, 1 cm or more behind it (split_stacked_layers).
 //   5. Full resolution: every pixel takes the label of the neighbouring cell whose depth it
 //      matches best and is dropped when on a plane; tiny, huge and sliver segments are dropped.
 // They leave Candidate::features empty: descriptors are computed by ComputeFeatures, which the
@@ -39,7 +40,8 @@
 // Objectness (Candidate::objectness, [0, 1]) = separation * size plausibility, where
 //   separation       the share of the segment's outline (cell edges to non-segment cells) that
 //                    is a physical boundary: missing depth, a depth jump down to something
-//                    further away, a support plane, or a concave crease; outline against the
+//                    further away, a support plane, a concave crease, or the step down to the
+//                    layer a split stacked segment lies on; outline against the
 //                    image border or a colour-only split counts 0, and a jump up to something
 //                    nearer, behind which the segment may go on, is left out
 //                    (internal::OutlineSeparation). An object standing on a table scores about
@@ -218,6 +220,10 @@ class PlaneCandidateGenerator : public CandidateGenerator {
     // Join the inside of an open container (a pot, a mug) to its outer wall, which the depth
     // jump at the near rim cuts apart (internal::JoinContainerInsides). Default true.
     bool join_container_insides = true;
+    // Split a segment that is two parallel flat layers, the back one not enclosed by the front
+    // (internal::SplitStackedLayers): a notepad on a pin board whose plane the search missed.
+    // Default true.
+    bool split_stacked_layers = true;
     // Drop a segment whose surface runs on, without a depth jump or a concave crease, into
     // structure higher than itself: into cells beyond max_height over a horizontal support
     // whose surface rises at least min_cut_rise further (the foot of something taller than any

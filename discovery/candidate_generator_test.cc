@@ -948,6 +948,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   options.planes.grazing_angle_deg = 7.5;
   options.planes.vertical_front_distance_per_m2 = 0.002;
   options.join_container_insides = false;
+  options.split_stacked_layers = false;
   options.min_cut_edges = 7;
   options.min_cut_rise = 0.25;
   const nlohmann::json j = options;
@@ -962,6 +963,7 @@ TEST(CandidateGeneratorOptions, JsonRoundTripsEveryField) {
   EXPECT_EQ(back.planes.vertical_front_distance_per_m2, 0.002);
   EXPECT_EQ(back.max_height_vertical, 0.12);
   EXPECT_FALSE(back.join_container_insides);
+  EXPECT_FALSE(back.split_stacked_layers);
   EXPECT_EQ(back.min_cut_edges, 7);
   EXPECT_EQ(back.min_cut_rise, 0.25);
   EXPECT_TRUE(back.Validate().ok());

@@ -6,6 +6,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <queue>
 
 #include <Eigen/Eigenvalues>
@@ -58,6 +59,12 @@ class DisjointSets {
   std::vector<int> size_;
   std::vector<float> internal_;
 };
+
+// The fewest cells a segment needs to become a candidate of min_pixels (or a colour region
+// to stand as an object's).
+int MinObjectCells(const SegmentationOptions& options, int step) {
+  return std::max(options.min_region_cells, options.min_pixels / (step * step));
+}
 
 struct PlaneFit {
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();
@@ -519,16 +526,16 @@ std::vector<int> DominantNormalCells(const CellGrid& grid, const std::vector<int
 
 }  // namespace
 
-std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
-                            const Eigen::Vector3f& normal, float d, int min_cells,
-                            double min_area) {
+std::optional<LayerSplit> SplitParallelLayers(const CellGrid& grid, const std::vector<int>& cells,
+                                              const Eigen::Vector3f& normal, float d,
+                                              int min_cells) {
   constexpr double kMinGap = 0.008;  // metres: a board is 1.5 cm thick, a poster no layer
   constexpr double kMinGapPerSpread = 3.0;
   constexpr double kBin = 0.002;     // metres
   constexpr int kMaxBins = 256;
   constexpr double kMaxValleyPerPeak = 0.5;
   const size_t n = cells.size();
-  if (min_cells < 1 || n < 2 * static_cast<size_t>(min_cells)) return {};
+  if (min_cells < 1 || n < 2 * static_cast<size_t>(min_cells)) return std::nullopt;
   std::vector<std::pair<double, int>> by_height(n);
   for (size_t k = 0; k < n; ++k) {
     by_height[k] = {static_cast<double>(normal.dot(grid.points[cells[k]]) + d), cells[k]};
@@ -550,7 +557,7 @@ std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
       split = k;
     }
   }
-  if (split == 0) return {};
+  if (split == 0) return std::nullopt;
   auto spread = [&](size_t begin, size_t end) {
     const double count = static_cast<double>(end - begin);
     const double mean = (sum[end] - sum[begin]) / count;
@@ -558,7 +565,7 @@ std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
   };
   const double gap = (sum[n] - sum[split]) / (n - split) - sum[split] / split;
   if (gap < kMinGap || gap < kMinGapPerSpread * std::max(spread(0, split), spread(split, n))) {
-    return {};
+    return std::nullopt;
   }
   // 2. Two layers leave a valley between their peaks: a smoothed histogram of 2 mm bins falls
   //    between the highest bin of either class to half the lower of the two (one noisy plane,
@@ -589,28 +596,43 @@ std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
   };
   const int back_peak = peak_within(0, split_bin + 1);
   const int front_peak = peak_within(split_bin, kMaxBins);
-  if (back_peak < 0 || front_peak <= back_peak) return {};
+  if (back_peak < 0 || front_peak <= back_peak) return std::nullopt;
   const int valley = static_cast<int>(
       std::min_element(hist.begin() + back_peak, hist.begin() + front_peak + 1) - hist.begin());
-  if (hist[valley] > kMaxValleyPerPeak * std::min(hist[back_peak], hist[front_peak])) return {};
-  // 3. Each layer large enough for a plane.
-  std::vector<int> front;
-  size_t back_count = 0;
-  double front_area = 0.0;
+  if (hist[valley] > kMaxValleyPerPeak * std::min(hist[back_peak], hist[front_peak])) {
+    return std::nullopt;
+  }
+  LayerSplit result;
   for (const auto& [h, cell] : by_height) {
     if (bin_of(h) <= valley) {
-      ++back_count;
-      continue;
+      result.back.push_back(cell);
+    } else {
+      result.front.push_back(cell);
     }
-    front_area += CellFootprint(grid, grid.points[cell], normal);
-    front.push_back(cell);
   }
+  // Where the layers part: halfway between the highest back cell and the lowest front one.
+  if (result.front.empty() || result.back.empty()) return std::nullopt;
+  result.split_height =
+      0.5 * (by_height[result.back.size() - 1].first + by_height[result.back.size()].first);
+  std::sort(result.front.begin(), result.front.end());
+  std::sort(result.back.begin(), result.back.end());
+  return result;
+}
+
+std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
+                            const Eigen::Vector3f& normal, float d, int min_cells,
+                            double min_area) {
+  std::optional<LayerSplit> layers = SplitParallelLayers(grid, cells, normal, d, min_cells);
+  if (!layers.has_value()) return {};
+  // 3. Each layer large enough for a plane.
+  double front_area = 0.0;
+  for (int cell : layers->front) front_area += CellFootprint(grid, grid.points[cell], normal);
   const size_t min_count = static_cast<size_t>(min_cells);
-  if (back_count < min_count || front.size() < min_count || front_area < min_area) {
+  if (layers->back.size() < min_count || layers->front.size() < min_count ||
+      front_area < min_area) {
     return {};
   }
-  std::sort(front.begin(), front.end());
-  return front;
+  return std::move(layers->front);
 }
 
 std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
@@ -1048,6 +1070,170 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
   return count;
 }
 
+int SplitStackedLayers(const CellGrid& grid, const SegmentationOptions& options,
+                       const std::vector<int>& plane_of, const std::vector<DetectedPlane>& planes,
+                       std::vector<int32_t>& labels, int segments, std::vector<int32_t>& stacked) {
+  constexpr float kMaxNormalAngleDeg = 20.0f;  // a cell facing the way of the layers
+  constexpr double kMinFacingShare = 0.7;      // of the cells with a normal
+  constexpr double kMaxEnclosedShare = 0.6;    // of the back's outline bordering the front
+  // Mean colours (weighted L*a*b*) of two layers of one material differ by under 1 (a
+  // monitor's neck on its back panel, 1.3 cm proud); a notepad on cork by 17.
+  constexpr float kMinColorDistance = 5.0f;
+  // A back piece bordering a plane parallel to it along this share of its outline (the edges
+  // to the front aside) is more of that support: a pin board whose cells the wall's fit took
+  // in part.
+  constexpr double kMinSupportBorder = 0.2;
+  constexpr int kMaxSplitsPerSegment = 3;  // tries per segment, on average
+  const int n = grid.size();
+  stacked.assign(n, -1);
+  const int min_cells = MinObjectCells(options, grid.step);
+  if (segments == 0) return segments;
+  const float lightness = static_cast<float>(options.lightness_weight);
+  const int cols = grid.cols;
+  const float cos_facing = static_cast<float>(std::cos(kMaxNormalAngleDeg * kDegToRad));
+  std::vector<std::vector<int>> members(segments);
+  for (int c = 0; c < n; ++c) {
+    if (labels[c] >= 0) members[labels[c]].push_back(c);
+  }
+  auto neighbours_of = [&](int i) {
+    const int r = i / cols, c = i % cols;
+    return std::array<int, 4>{c > 0 ? i - 1 : -1, c + 1 < cols ? i + 1 : -1,
+                              r > 0 ? i - cols : -1, r + 1 < grid.rows ? i + cols : -1};
+  };
+  int next_label = segments;
+  int32_t splits = 0;
+  std::vector<uint8_t> layer(n, 0);  // 1 front, 2 back, for the segment at hand
+  // Back pieces left out as more of a support: a board's piece bordering the wall's piece
+  // left out before it is support too.
+  std::vector<uint8_t> left_as_support(n, 0);
+  // Segments to try, each with its cells; a front layer is tried again (a calendar on a board
+  // on a wall: the wall parts first, then the board).
+  std::vector<std::vector<int>> work;
+  for (int s = segments - 1; s >= 0; --s) work.push_back(std::move(members[s]));
+  int tries_left = kMaxSplitsPerSegment * segments;
+  while (!work.empty() && tries_left-- > 0) {
+    const std::vector<int> cells = std::move(work.back());
+    work.pop_back();
+    if (cells.size() < 2 * static_cast<size_t>(min_cells)) continue;
+    std::vector<int> with_normal;
+    for (int c : cells) {
+      if (grid.HasNormal(c)) with_normal.push_back(c);
+    }
+    const PlaneFit all = FitPlane(grid, with_normal);
+    if (!all.ok) continue;
+    std::vector<int> facing;
+    for (int c : with_normal) {
+      if (grid.normals[c].dot(all.normal) >= cos_facing) facing.push_back(c);
+    }
+    if (static_cast<double>(facing.size()) <
+        kMinFacingShare * static_cast<double>(with_normal.size())) {
+      continue;
+    }
+    // Parallel layers share their normal: the mean of the cells' normals is that of both,
+    // where a plane fitted through both tilts towards the back layer's side.
+    Eigen::Vector3f normal_sum = Eigen::Vector3f::Zero();
+    Eigen::Vector3f point_sum = Eigen::Vector3f::Zero();
+    for (int c : facing) {
+      normal_sum += grid.normals[c];
+      point_sum += grid.points[c];
+    }
+    if (facing.empty() || normal_sum.norm() < 1e-6f) continue;
+    const Eigen::Vector3f normal = normal_sum.normalized();
+    const float d = -normal.dot(point_sum / static_cast<float>(facing.size()));
+    const std::optional<LayerSplit> layers =
+        SplitParallelLayers(grid, facing, normal, d, min_cells);
+    if (!layers.has_value()) continue;
+    size_t front_count = 0, back_count = 0;
+    for (int c : cells) {
+      const bool front = normal.dot(grid.points[c]) + d > layers->split_height;
+      layer[c] = front ? 1 : 2;
+      (front ? front_count : back_count) += 1;
+    }
+    // Two layers of one colour are faces of one thing.
+    Eigen::Vector3f front_lab = Eigen::Vector3f::Zero(), back_lab = Eigen::Vector3f::Zero();
+    for (int c : cells) (layer[c] == 1 ? front_lab : back_lab) += grid.lab[c];
+    Eigen::Vector3f lab_difference =
+        front_lab / static_cast<float>(std::max<size_t>(1, front_count)) -
+        back_lab / static_cast<float>(std::max<size_t>(1, back_count));
+    lab_difference.x() *= lightness;
+    const bool one_colour = lab_difference.norm() < kMinColorDistance;
+    // The back's outline: how much of it borders the front.
+    size_t outline = 0, on_front = 0;
+    for (int c : cells) {
+      if (layer[c] != 2) continue;
+      for (int j : neighbours_of(c)) {
+        if (j >= 0 && layer[j] == 2) continue;
+        ++outline;
+        on_front += j >= 0 && layer[j] == 1;
+      }
+    }
+    const bool enclosed = outline > 0 && static_cast<double>(on_front) >
+                                             kMaxEnclosedShare * static_cast<double>(outline);
+    if (front_count >= static_cast<size_t>(min_cells) &&
+        back_count >= static_cast<size_t>(min_cells) && !enclosed && !one_colour) {
+      for (int c : cells) stacked[c] = 2 * splits + (layer[c] == 1 ? 1 : 0);
+      ++splits;
+      // Each 4-connected piece of the back layer is a segment of its own, unless it goes on
+      // into a support parallel to it.
+      auto parallel_support = [&](int j) {
+        if (j < 0) return false;
+        if (left_as_support[j]) return true;
+        return plane_of[j] >= 0 &&
+               std::abs(planes[plane_of[j]].plane.normal.dot(normal)) >= cos_facing;
+      };
+      for (int seed : cells) {
+        if (layer[seed] != 2) continue;
+        const int32_t label = next_label++;
+        std::vector<int> piece;
+        std::vector<int> stack{seed};
+        layer[seed] = 0;
+        labels[seed] = label;
+        size_t piece_outline = 0, on_support = 0;
+        while (!stack.empty()) {
+          const int c = stack.back();
+          stack.pop_back();
+          piece.push_back(c);
+          for (int j : neighbours_of(c)) {
+            if (j >= 0 && layer[j] == 2) {
+              layer[j] = 0;
+              labels[j] = label;
+              stack.push_back(j);
+            } else if (j < 0 || (labels[j] != label && layer[j] != 1)) {
+              ++piece_outline;
+              on_support += parallel_support(j);
+            }
+          }
+        }
+        if (on_support > 0 && static_cast<double>(on_support) >=
+                                  kMinSupportBorder * static_cast<double>(piece_outline)) {
+          for (int c : piece) {
+            labels[c] = kNoLabel;
+            left_as_support[c] = 1;
+          }
+        }
+      }
+      std::vector<int> front;
+      for (int c : cells) {
+        if (layer[c] == 1) front.push_back(c);
+      }
+      for (int c : cells) layer[c] = 0;
+      work.push_back(std::move(front));
+      continue;
+    }
+    for (int c : cells) layer[c] = 0;
+  }
+  if (next_label == segments) return segments;
+  // Relabel in raster order of first cell.
+  std::vector<int32_t> renamed(next_label, kNoLabel);
+  int count = 0;
+  for (int c = 0; c < n; ++c) {
+    if (labels[c] < 0) continue;
+    if (renamed[labels[c]] == kNoLabel) renamed[labels[c]] = count++;
+    labels[c] = renamed[labels[c]];
+  }
+  return count;
+}
+
 int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<float>& rise,
                                      const std::vector<int>& plane_of,
                                      const std::vector<DetectedPlane>& planes, float tol_abs,
@@ -1249,8 +1435,7 @@ int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
       }
     }
   }
-  const int min_object_cells = std::max(
-      options.min_region_cells, options.min_pixels / (grid.step * grid.step));
+  const int min_object_cells = MinObjectCells(options, grid.step);
   const float split_distance = static_cast<float>(options.color_split_distance);
   const float min_separation = static_cast<float>(options.min_object_separation);
   auto separate = [&](int a, int b, const Shared& shared, float distance) {
@@ -1337,7 +1522,7 @@ int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
 
 std::vector<float> OutlineSeparation(const CellGrid& grid, const std::vector<int32_t>& labels,
                                      int num_segments, const std::vector<CellKind>& cell_kind,
-                                     float cos_concave) {
+                                     float cos_concave, const std::vector<int32_t>* stacked) {
   std::vector<uint32_t> outline(num_segments, 0);
   std::vector<uint32_t> physical(num_segments, 0);
   const int cols = grid.cols;
@@ -1356,6 +1541,15 @@ std::vector<float> OutlineSeparation(const CellGrid& grid, const std::vector<int
         }
         if (labels[j] == label) continue;
         if (cell_kind[j] == CellKind::kInvalid || cell_kind[j] == CellKind::kPlane) {
+          ++outline[label];
+          ++physical[label];
+          continue;
+        }
+        if (stacked != nullptr && (*stacked)[i] >= 0 && (*stacked)[i] / 2 == (*stacked)[j] / 2 &&
+            (*stacked)[j] >= 0) {
+          // The step between two stacked layers bounds the front one; the back one goes on
+          // under it.
+          if ((*stacked)[i] % 2 == 0) continue;
           ++outline[label];
           ++physical[label];
           continue;
@@ -1384,7 +1578,8 @@ std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrin
                                           const std::vector<int32_t>& labels, int num_segments,
                                           const std::vector<CellKind>& cell_kind,
                                           const std::vector<SupportPlane>& planes,
-                                          const AssemblyOptions& options) {
+                                          const AssemblyOptions& options,
+                                          const std::vector<int32_t>* stacked) {
   std::vector<Candidate> segments(num_segments);
   if (num_segments == 0) return {};
   const int s = grid.step;
@@ -1529,7 +1724,8 @@ std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrin
   }
 
   const std::vector<float> separation =
-      OutlineSeparation(grid, labels, num_segments, cell_kind, std::cos(options.concave_angle_rad));
+      OutlineSeparation(grid, labels, num_segments, cell_kind, std::cos(options.concave_angle_rad),
+                        stacked);
 
   // Cells of each segment, and its core: cells whose four neighbours are in it too.
   std::vector<std::vector<int>> cells_of(num_segments);

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -97,12 +98,24 @@ std::vector<DetectedPlane> DetectSupportPlanes(const CellGrid& grid,
                                                const PlaneSearchOptions& options,
                                                const Eigen::Vector3f& up);
 
-// The front of two parallel layers among `cells` (a pin board 1.5 cm in front of its wall,
-// both within one smooth region's tolerance), given the plane (unit normal towards the camera,
-// d) fitted through both: Otsu's two classes of the cells' signed distances must lie at least
+// Two parallel layers among `cells`, given the plane (unit normal towards the camera, d)
+// fitted through both: Otsu's two classes of the cells' signed distances must lie at least
 // 8 mm and 3 times either class's spread apart (one noisy plane splits at about 2.7), and a
-// smoothed histogram of the distances must fall between the classes' peaks to half the lower
-// one. The layers part at that valley; each must hold min_cells cells and the front one cover
+// smoothed histogram of the distances (2 mm bins) must fall between the classes' peaks to half
+// the lower one. The layers part at that valley; each class holds at least min_cells cells.
+// None when there are no two layers.
+struct LayerSplit {
+  std::vector<int> front;  // nearer the camera, ascending
+  std::vector<int> back;   // ascending
+  double split_height = 0.0;  // signed distance from the plane where the layers part
+};
+std::optional<LayerSplit> SplitParallelLayers(const CellGrid& grid, const std::vector<int>& cells,
+                                              const Eigen::Vector3f& normal, float d,
+                                              int min_cells);
+
+// The front of two parallel layers among `cells` (a pin board 1.5 cm in front of its wall,
+// both within one smooth region's tolerance), given the plane fitted through both
+// (SplitParallelLayers); each layer must hold min_cells cells and the front one cover
 // min_area m². Otherwise empty. The cells come in ascending order.
 std::vector<int> FrontLayer(const CellGrid& grid, const std::vector<int>& cells,
                             const Eigen::Vector3f& normal, float d, int min_cells, double min_area);
@@ -148,6 +161,26 @@ int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
 int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::vector<int32_t>& labels,
                          int segments);
 
+// Splits a segment that is two flat things stacked: a notepad on a pin board whose plane the
+// search missed, a book on a book. The segment must face one way (at least 70% of its cells
+// with a normal within 20° of the plane fitted through them), and those cells must hold two
+// parallel layers (SplitParallelLayers along their mean normal, each of as many cells as a
+// candidate needs: min_pixels, min_region_cells). Every cell of the segment then goes to the
+// layer on its side of the split. The back layer becomes segments of its own (its 4-connected
+// pieces), unless the layers' mean colours (L* weighted by lightness_weight) lie under 5 apart
+// (two faces of one thing) or the front encloses the back (more than 60% of the back's outline
+// borders the front: a tray's floor inside its rim, a plate's middle): one object. A back piece
+// that borders cells of a plane parallel to it (`plane_of`: index into `planes`, -1 off every
+// plane; normals within 20°) along at least a fifth of its outline, its edges to the front
+// aside, is more of that support (a pin board the wall's fit took in part) and no segment.
+// `stacked` gets, for each cell of a split segment, 2 k + 1 (front) or 2 k (back), k counting
+// the splits; -1 elsewhere: the step between the layers is a physical edge of the front one
+// (OutlineSeparation). Relabels in raster order of each segment's first cell and returns the
+// new count.
+int SplitStackedLayers(const CellGrid& grid, const SegmentationOptions& options,
+                       const std::vector<int>& plane_of, const std::vector<DetectedPlane>& planes,
+                       std::vector<int32_t>& labels, int segments, std::vector<int32_t>& stacked);
+
 // Drops the segments that run on into structure higher than themselves: at least `min_edges`
 // neighbouring pairs, depth-continuous and not across a concave crease (cos_concave as
 // SegmentCells), of a segment cell and either
@@ -170,10 +203,13 @@ int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<flo
 // Per segment, the share of its outline on the cells (edges to cells of other labels, and the
 // image border) that is a physical boundary: missing depth, a plane, a depth jump down to
 // something further away, or a concave crease. A jump up to something nearer, which hides what
-// lies behind it, is left out of the outline. 0 for a segment without outline.
+// lies behind it, is left out of the outline. With `stacked` (SplitStackedLayers), the edge
+// from a front layer to its back one is physical, and the back's edge to its front one is left
+// out. 0 for a segment without outline.
 std::vector<float> OutlineSeparation(const CellGrid& grid, const std::vector<int32_t>& labels,
                                      int num_segments, const std::vector<CellKind>& cell_kind,
-                                     float cos_concave);
+                                     float cos_concave,
+                                     const std::vector<int32_t>* stacked = nullptr);
 
 // Turns cell labels into full-resolution candidates: each pixel with depth takes the label of
 // the cell among its 3x3 neighbourhood whose depth it matches best (if that match is within the
@@ -198,6 +234,7 @@ std::vector<Candidate> AssembleCandidates(const Frame& frame, const CameraIntrin
                                           const std::vector<int32_t>& labels, int num_segments,
                                           const std::vector<CellKind>& cell_kind,
                                           const std::vector<SupportPlane>& planes,
-                                          const AssemblyOptions& options);
+                                          const AssemblyOptions& options,
+                                          const std::vector<int32_t>* stacked = nullptr);
 
 }  // namespace lrod::discovery::internal

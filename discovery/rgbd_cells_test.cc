@@ -1,5 +1,6 @@
 #include "discovery/rgbd_cells.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -366,6 +367,160 @@ TEST(FrontLayer, OneNoisyOrTiltedPlaneOrAThinPosterIsNoLayer) {
     return 2.5f - (c >= 20 && c < 70 && r >= 10 && r < 50 ? 0.006f : 0.0f) + 0.0005f * noise;
   });
   EXPECT_TRUE(FrontLayer(poster, AllCells(poster), normal, MeanDepth(poster), 50, 0.1).empty());
+}
+
+// Colours each cell: `front_lab` where `on_front`, `back_lab` elsewhere.
+template <typename OnFront>
+void Paint(CellGrid& g, OnFront on_front, const Eigen::Vector3f& front_lab,
+           const Eigen::Vector3f& back_lab) {
+  for (int i = 0; i < g.size(); ++i) {
+    g.lab[i] = on_front(i / g.cols, i % g.cols) ? front_lab : back_lab;
+  }
+}
+
+const Eigen::Vector3f kNotepadBrown(35.0f, 15.0f, 27.0f);  // L*a*b*
+const Eigen::Vector3f kCork(53.0f, 11.0f, 32.0f);
+
+// One segment of a wall's cells: a brown notepad (columns 40-59, rows 20-39) 1.3 cm in front
+// of a cork board the plane search missed, cell noise +-2 mm. The notepad becomes a segment of
+// its own, bounded by the step; the board around it goes on under it. In one colour, the two
+// are faces of one thing (a monitor's neck on its back panel).
+TEST(SplitStackedLayers, ANotepadOnAMissedBoardIsASegmentOfItsOwn) {
+  auto on_notepad = [](int r, int c) { return c >= 40 && c < 60 && r >= 20 && r < 40; };
+  CellGrid g = WallCells([&](int r, int c, float noise) {
+    return 2.5f - (on_notepad(r, c) ? 0.013f : 0.0f) + 0.002f * noise;
+  });
+  const SegmentationOptions options;  // candidates of 300 pixels: 18 cells of 4 x 4
+  const std::vector<int> off_planes(g.size(), -1);
+  std::vector<int32_t> labels(g.size(), 0);
+  std::vector<int32_t> stacked;
+  Paint(g, on_notepad, kCork, kCork);
+  EXPECT_EQ(SplitStackedLayers(g, options, off_planes, {}, labels, 1, stacked), 1);
+  EXPECT_EQ(std::count(labels.begin(), labels.end(), 0), g.size());
+  Paint(g, on_notepad, kNotepadBrown, kCork);
+  ASSERT_EQ(SplitStackedLayers(g, options, off_planes, {}, labels, 1, stacked), 2);
+  const int32_t notepad = labels[30 * g.cols + 50];
+  const int32_t board = labels[0];
+  ASSERT_NE(notepad, board);
+  for (int i = 0; i < g.size(); ++i) {
+    const bool front = on_notepad(i / g.cols, i % g.cols);
+    EXPECT_EQ(labels[i], front ? notepad : board) << i;
+    EXPECT_EQ(stacked[i], front ? 1 : 0) << i;
+  }
+  // The step bounds the notepad all round; without it, the edge is a smooth continuation.
+  const std::vector<CellKind> kind(g.size(), CellKind::kFree);
+  EXPECT_FLOAT_EQ(OutlineSeparation(g, labels, 2, kind, 0.97f, &stacked)[notepad], 1.0f);
+  EXPECT_FLOAT_EQ(OutlineSeparation(g, labels, 2, kind, 0.97f)[notepad], 0.0f);
+  // The board's edge to the notepad hides what lies under it: out of its outline, which is
+  // then the image border only.
+  EXPECT_FLOAT_EQ(OutlineSeparation(g, labels, 2, kind, 0.97f, &stacked)[board], 0.0f);
+}
+
+// The same notepad and the board round it (columns 30-69, rows 10-49) as one segment, the
+// wall's plane taking the cells around them: the board goes on into a support parallel to it
+// and is no segment; beside a plane at right angles it stays one.
+TEST(SplitStackedLayers, ABoardPieceThatGoesOnIntoItsWallIsNoSegment) {
+  auto on_notepad = [](int r, int c) { return c >= 40 && c < 60 && r >= 20 && r < 40; };
+  auto in_segment = [](int r, int c) { return c >= 30 && c < 70 && r >= 10 && r < 50; };
+  CellGrid g = WallCells([&](int r, int c, float noise) {
+    return 2.5f - (on_notepad(r, c) ? 0.013f : 0.0f) + 0.002f * noise;
+  });
+  Paint(g, on_notepad, kNotepadBrown, kCork);
+  std::vector<int> on_wall(g.size(), -1);
+  std::vector<int32_t> segment(g.size(), kNoLabel);
+  for (int i = 0; i < g.size(); ++i) {
+    (in_segment(i / g.cols, i % g.cols) ? segment[i] : on_wall[i]) = 0;
+  }
+  std::vector<DetectedPlane> wall(1);
+  wall[0].plane.normal = {0.0f, 0.0f, -1.0f};
+  wall[0].plane.vertical = true;
+  const SegmentationOptions options;
+  std::vector<int32_t> stacked;
+  std::vector<int32_t> labels = segment;
+  ASSERT_EQ(SplitStackedLayers(g, options, on_wall, wall, labels, 1, stacked), 1);
+  for (int i = 0; i < g.size(); ++i) {
+    EXPECT_EQ(labels[i], on_notepad(i / g.cols, i % g.cols) ? 0 : kNoLabel) << i;
+  }
+  const std::vector<CellKind> kind(g.size(), CellKind::kFree);
+  EXPECT_FLOAT_EQ(OutlineSeparation(g, labels, 1, kind, 0.97f, &stacked)[0], 1.0f);
+
+  wall[0].plane.normal = {1.0f, 0.0f, 0.0f};  // a side wall
+  labels = segment;
+  EXPECT_EQ(SplitStackedLayers(g, options, on_wall, wall, labels, 1, stacked), 2);
+}
+
+// A notepad (columns 40-59, rows 20-39) on a board (columns 20-79, rows 10-69) on a wall, all
+// one segment: the wall parts from the board and the notepad first, then the board from the
+// notepad.
+TEST(SplitStackedLayers, ANotepadOnABoardOnAWallIsThreeSegments) {
+  auto on_notepad = [](int r, int c) { return c >= 40 && c < 60 && r >= 20 && r < 40; };
+  auto on_board = [](int r, int c) { return c >= 20 && c < 80 && r >= 10 && r < 70; };
+  CellGrid g = WallCells([&](int r, int c, float noise) {
+    return 2.5f - (on_board(r, c) ? 0.015f : 0.0f) - (on_notepad(r, c) ? 0.013f : 0.0f) +
+           0.002f * noise;
+  });
+  const Eigen::Vector3f wall_white(90.0f, 0.0f, 2.0f);
+  for (int i = 0; i < g.size(); ++i) {
+    const int r = i / g.cols, c = i % g.cols;
+    g.lab[i] = on_notepad(r, c) ? kNotepadBrown : on_board(r, c) ? kCork : wall_white;
+  }
+  const SegmentationOptions options;
+  const std::vector<int> off_planes(g.size(), -1);
+  std::vector<int32_t> labels(g.size(), 0);
+  std::vector<int32_t> stacked;
+  ASSERT_EQ(SplitStackedLayers(g, options, off_planes, {}, labels, 1, stacked), 3);
+  const int32_t notepad = labels[30 * g.cols + 50];
+  const int32_t board = labels[15 * g.cols + 25];
+  const int32_t wall = labels[0];
+  EXPECT_NE(notepad, board);
+  EXPECT_NE(board, wall);
+  EXPECT_NE(notepad, wall);
+  for (int i = 0; i < g.size(); ++i) {
+    const int r = i / g.cols, c = i % g.cols;
+    EXPECT_EQ(labels[i], on_notepad(r, c) ? notepad : on_board(r, c) ? board : wall) << i;
+  }
+  const std::vector<CellKind> kind(g.size(), CellKind::kFree);
+  EXPECT_FLOAT_EQ(OutlineSeparation(g, labels, 3, kind, 0.97f, &stacked)[notepad], 1.0f);
+}
+
+// A tray (columns 20-79, rows 10-69) whose rim, 5 cells wide, stands 1.5 cm in front of its
+// floor: the front layer encloses the back one, and the two are one object. So is one flat
+// face with noise, and two faces of a box at right angles.
+TEST(SplitStackedLayers, ATraysFloorInsideItsRimAndOneFaceStayOneSegment) {
+  auto in_tray = [](int r, int c) { return c >= 20 && c < 80 && r >= 10 && r < 70; };
+  auto on_floor = [](int r, int c) { return c >= 25 && c < 75 && r >= 15 && r < 65; };
+  CellGrid tray = WallCells([&](int r, int c, float noise) {
+    return 2.5f + (on_floor(r, c) ? 0.015f : 0.0f) + 0.002f * noise;
+  });
+  Paint(tray, on_floor, kCork, kNotepadBrown);  // a brown rim round a light floor
+  const SegmentationOptions options;
+  const std::vector<int> off_planes(tray.size(), -1);
+  std::vector<int32_t> labels(tray.size(), kNoLabel);
+  for (int i = 0; i < tray.size(); ++i) {
+    if (in_tray(i / tray.cols, i % tray.cols)) labels[i] = 0;
+  }
+  const std::vector<int32_t> before = labels;
+  std::vector<int32_t> stacked;
+  EXPECT_EQ(SplitStackedLayers(tray, options, off_planes, {}, labels, 1, stacked), 1);
+  EXPECT_EQ(labels, before);
+  EXPECT_EQ(std::count(stacked.begin(), stacked.end(), -1), tray.size());
+
+  CellGrid face = WallCells([](int, int, float noise) { return 2.5f + 0.004f * noise; });
+  Paint(face, [](int, int c) { return c < 50; }, kNotepadBrown, kCork);
+  std::vector<int32_t> one(face.size(), 0);
+  EXPECT_EQ(SplitStackedLayers(face, options, off_planes, {}, one, 1, stacked), 1);
+  EXPECT_EQ(std::count(one.begin(), one.end(), 0), face.size());
+
+  // Columns 0-49 face the camera; 50-99 are a side turned 90° away, each column 2 cm deeper.
+  CellGrid box = WallCells([](int, int c, float noise) {
+    return 2.5f + (c >= 50 ? 0.02f * static_cast<float>(c - 49) : 0.0f) + 0.002f * noise;
+  });
+  for (int i = 0; i < box.size(); ++i) {
+    if (i % box.cols >= 50) box.normals[i] = {-1.0f, 0.0f, 0.0f};
+  }
+  Paint(box, [](int, int c) { return c < 50; }, kNotepadBrown, kCork);
+  std::vector<int32_t> faces(box.size(), 0);
+  EXPECT_EQ(SplitStackedLayers(box, options, off_planes, {}, faces, 1, stacked), 1);
 }
 
 TEST(SegmentCells, TheInsideOfABowlIsOneSegment) {
