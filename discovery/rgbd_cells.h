@@ -172,11 +172,13 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
 // borders the front: a tray's floor inside its rim, a plate's middle): one object. A back piece
 // that borders cells of a plane parallel to it (`plane_of`: index into `planes`, -1 off every
 // plane; normals within 20°) along at least a fifth of its outline, its edges to the front
-// aside, is more of that support (a pin board the wall's fit took in part) and no segment.
+// aside, is more of that support (a pin board the wall's fit took in part) and no segment; so
+// is one bordering a piece left out so. The front layer is then tried again (a calendar on a
+// board on a wall: the wall parts first, then the board), three tries per segment on average.
 // `stacked` gets, for each cell of a split segment, 2 k + 1 (front) or 2 k (back), k counting
-// the splits; -1 elsewhere: the step between the layers is a physical edge of the front one
-// (OutlineSeparation). Relabels in raster order of each segment's first cell and returns the
-// new count.
+// the splits (a cell split twice keeps its last split's); -1 elsewhere: the step between the
+// layers is a physical edge of the front one (OutlineSeparation). Relabels in raster order of
+// each segment's first cell and returns the new count.
 int SplitStackedLayers(const CellGrid& grid, const SegmentationOptions& options,
                        const std::vector<int>& plane_of, const std::vector<DetectedPlane>& planes,
                        std::vector<int32_t>& labels, int segments, std::vector<int32_t>& stacked);
