@@ -66,6 +66,19 @@ int MinObjectCells(const SegmentationOptions& options, int step) {
   return std::max(options.min_region_cells, options.min_pixels / (step * step));
 }
 
+// Renumbers `labels` (each in [0, num_labels) or kNoLabel) in raster order of each label's
+// first cell; returns how many are left.
+int RelabelInRasterOrder(std::vector<int32_t>& labels, int num_labels) {
+  std::vector<int32_t> renamed(num_labels, kNoLabel);
+  int count = 0;
+  for (int32_t& label : labels) {
+    if (label < 0) continue;
+    if (renamed[label] == kNoLabel) renamed[label] = count++;
+    label = renamed[label];
+  }
+  return count;
+}
+
 struct PlaneFit {
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();
   float d = 0.0f;
@@ -1058,16 +1071,10 @@ int JoinContainerInsides(const CellGrid& grid, const Eigen::Vector3f& up, std::v
     const int ra = sets.Find(a), rb = sets.Find(b);
     if (ra != rb) sets.Union(ra, rb, 0.0f);
   }
-  // Relabel in raster order of first cell.
-  std::vector<int32_t> renamed(segments, kNoLabel);
-  int count = 0;
   for (int c = 0; c < n; ++c) {
-    if (labels[c] < 0) continue;
-    const int root = sets.Find(labels[c]);
-    if (renamed[root] == kNoLabel) renamed[root] = count++;
-    labels[c] = renamed[root];
+    if (labels[c] >= 0) labels[c] = sets.Find(labels[c]);
   }
-  return count;
+  return RelabelInRasterOrder(labels, segments);
 }
 
 int SplitStackedLayers(const CellGrid& grid, const SegmentationOptions& options,
@@ -1223,15 +1230,7 @@ int SplitStackedLayers(const CellGrid& grid, const SegmentationOptions& options,
     for (int c : cells) layer[c] = 0;
   }
   if (next_label == segments) return segments;
-  // Relabel in raster order of first cell.
-  std::vector<int32_t> renamed(next_label, kNoLabel);
-  int count = 0;
-  for (int c = 0; c < n; ++c) {
-    if (labels[c] < 0) continue;
-    if (renamed[labels[c]] == kNoLabel) renamed[labels[c]] = count++;
-    labels[c] = renamed[labels[c]];
-  }
-  return count;
+  return RelabelInRasterOrder(labels, next_label);
 }
 
 int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<float>& rise,
@@ -1295,18 +1294,10 @@ int DropSegmentsRunningIntoStructure(const CellGrid& grid, const std::vector<flo
       }
     }
   }
-  std::vector<int32_t> renamed(segments, kNoLabel);
-  int count = 0;
   for (int32_t& label : labels) {
-    if (label < 0) continue;
-    if (crossings[label] >= min_edges) {
-      label = kNoLabel;
-      continue;
-    }
-    if (renamed[label] == kNoLabel) renamed[label] = count++;
-    label = renamed[label];
+    if (label >= 0 && crossings[label] >= min_edges) label = kNoLabel;
   }
-  return count;
+  return RelabelInRasterOrder(labels, segments);
 }
 
 int SegmentCells(const CellGrid& grid, const std::vector<uint8_t>& mask,
