@@ -110,10 +110,10 @@ void PrintSummary(const nlohmann::json& j, const results::RunResults& r, const s
               j["frames_kept"].get<unsigned long long>(), j["sequences"].get<unsigned long long>());
   std::printf("  candidates %llu, partial models %llu, objects %llu\n", j["candidates"].get<unsigned long long>(),
               j["partial_models"].get<unsigned long long>(), j["objects"].get<unsigned long long>());
-  std::printf("  time %.1f s (ingest %.1f s; candidates %.1f s, local %.1f s summed over threads; global %.1f s), "
-              "%.0f frames/s\n",
+  std::printf("  time %.1f s (ingest %.1f s; candidates %.1f s, local %.1f s of which CSGs %.1f s, summed over "
+              "threads; global %.1f s), %.0f frames/s\n",
               sec["total"].get<double>(), sec["ingest"].get<double>(), sec["candidates"].get<double>(),
-              sec["local"].get<double>(), sec["global"].get<double>(),
+              sec["local"].get<double>(), sec["local_csg"].get<double>(), sec["global"].get<double>(),
               sec["total"].get<double>() > 0 ? j["frames_read"].get<double>() / sec["total"].get<double>() : 0.0);
   if (!r.objects.empty()) {
     std::printf("\n  %4s  %-24s  %-20s  %5s  %s\n", "ID", "CENTROID (m)", "SIZE (m)", "CANDS", "SEEN (s)");
@@ -354,6 +354,7 @@ absl::Status Run(const RunArgs& args) {
                    {"ingest", ingest_seconds},
                    {"candidates", status.candidate_seconds()},
                    {"local", status.local_seconds()},
+                   {"local_csg", status.local_csg_seconds()},
                    {"global", status.global_seconds()}}}};
   if (args.json) {
     std::cout << out.dump(2) << "\n";

@@ -113,7 +113,9 @@ nlohmann::json JobStatusJson(const v1::JobStatus& s) {
           {"frames", s.frames()},
           {"candidates", s.candidates()},
           {"evaluations", evaluations},
-          {"seconds", {{"local", s.local_seconds()}, {"global", s.global_seconds()}}},
+          {"seconds", {{"local", s.local_seconds()},
+                       {"local_csg", s.local_csg_seconds()},
+                       {"global", s.global_seconds()}}},
           {"created_ms", s.created_ms()},
           {"finished_ms", s.finished_ms()},
           {"error", s.error()}};

@@ -55,6 +55,7 @@ TEST(JobStatusJson, NamesTheStateAndCarriesTheCounts) {
   (*s.mutable_evaluations())["seq"] = 9;
   (*s.mutable_evaluations())["app"] = 4;
   s.set_local_seconds(12.5);
+  s.set_local_csg_seconds(3.25);
   s.set_error("task 3: out of memory");
   const nlohmann::json j = JobStatusJson(s);
   EXPECT_EQ(j["job_id"], 12);
@@ -71,6 +72,7 @@ TEST(JobStatusJson, NamesTheStateAndCarriesTheCounts) {
   EXPECT_EQ(j["candidates"], 2000);
   EXPECT_EQ(j["evaluations"], nlohmann::json({{"app", 4}, {"seq", 9}}));
   EXPECT_EQ(j["seconds"]["local"], 12.5);
+  EXPECT_EQ(j["seconds"]["local_csg"], 3.25);
   EXPECT_EQ(j["error"], "task 3: out of memory");
   EXPECT_EQ(JobProgressLine(s), "job 12 FAILED: 5/7 tasks done, 1 leased, 1 failed; 30 partial models");
   EXPECT_EQ(j["awaiting_streams"], nlohmann::json::array());

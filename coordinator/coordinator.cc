@@ -499,6 +499,7 @@ v1::JobStatus Coordinator::StatusLocked(const JobState& job) const {
   s.set_partial_models(r.partial_models());
   s.set_candidates(r.candidates());
   s.set_local_seconds(r.local_seconds());
+  s.set_local_csg_seconds(r.local_csg_seconds());
   s.set_candidate_seconds(r.candidate_seconds());
   discovery::ConstraintCounters counters = wire::FromProto(r.local_counters());
   counters.Merge(wire::FromProto(r.global_counters()));
@@ -1031,6 +1032,7 @@ absl::StatusOr<v1::CompleteTaskReply> Coordinator::CompleteTask(const v1::Comple
   r.set_partial_models(r.partial_models() + stored.result().partial_models_size());
   r.set_candidates(r.candidates() + stored.result().candidates());
   r.set_local_seconds(r.local_seconds() + stored.result().local_seconds());
+  r.set_local_csg_seconds(r.local_csg_seconds() + stored.result().csg_seconds());
   r.set_candidate_seconds(r.candidate_seconds() + stored.result().candidate_seconds());
   discovery::ConstraintCounters counters = wire::FromProto(r.local_counters());
   counters.Merge(wire::FromProto(stored.result().counters()));

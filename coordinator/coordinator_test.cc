@@ -153,6 +153,8 @@ class CoordinatorTest : public ::testing::Test {
     r.mutable_lease()->set_task_id(task);
     r.mutable_lease()->set_epoch(epoch);
     r.mutable_result()->set_candidates(7);
+    r.mutable_result()->set_local_seconds(2.0);
+    r.mutable_result()->set_csg_seconds(0.5);
     return r;
   }
 
@@ -474,6 +476,10 @@ TEST_F(CoordinatorTest, ExpiredLeaseGoesBackAndItsEpochIsStale) {
   EXPECT_EQ(s2.candidates(), s1.candidates());
   EXPECT_EQ(s2.tasks_done(), s1.tasks_done());
   EXPECT_EQ(s1.candidates(), 7u);
+  // The stage seconds are folded in once, the duplicate's dropped with it.
+  EXPECT_EQ(s1.local_seconds(), 2.0);
+  EXPECT_EQ(s1.local_csg_seconds(), 0.5);
+  EXPECT_EQ(s2.local_csg_seconds(), 0.5);
 }
 
 TEST_F(CoordinatorTest, HeartbeatsKeepTheLease) {

@@ -1,6 +1,7 @@
 #include "discovery/local_step.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "absl/strings/str_cat.h"
@@ -288,7 +289,10 @@ absl::StatusOr<LocalStepResult> RunLocalStep(std::span<const Candidate> candidat
                                              const LocalStepOptions& options,
                                              const FeatureOptions& global_features) {
   LocalStepResult result;
+  const auto csg_start = std::chrono::steady_clock::now();
   const Csg graph = BuildCsgPlanned(candidates, theta, options.csg, &result.counters);
+  result.csg_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - csg_start).count();
   result.csg_nodes = graph.num_nodes();
   result.csg_edges = graph.num_edges();
   LROD_ASSIGN_OR_RETURN(std::vector<std::vector<uint32_t>> clusters,

@@ -70,6 +70,10 @@ struct LocalStepResult {
   size_t csg_nodes = 0;
   size_t csg_edges = 0;
   size_t clusters = 0;  // before min_cluster_size
+  // Wall time of building the CSG (Algorithm 2: every constraint evaluation of the graph), the
+  // part of the step that Θseq bounds and the paper's 190x speed-up over Θvisual measures. For
+  // the stage table only: no result depends on it.
+  double csg_seconds = 0.0;
 };
 
 namespace internal {

@@ -239,7 +239,7 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
   const CameraIntrinsics intrinsics = dataset.intrinsics();
 
   // Declared before the pool: its destructor drains queued tasks, which use these.
-  SecondsCounter candidate_seconds, local_seconds;
+  SecondsCounter candidate_seconds, local_seconds, local_csg_seconds;
   ThreadPool pool(static_cast<unsigned>(options.threads));
   std::optional<discovery::VisualOdometry> odometry;
 
@@ -264,6 +264,7 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
       const Clock::time_point t0 = Clock::now();
       LROD_ASSIGN_OR_RETURN(SequenceOutput out, RunSequence(std::move(candidates), local_theta, options));
       local_seconds.Add(SecondsSince(t0));
+      local_csg_seconds.Add(out.local.csg_seconds);
       return out;
     }));
   };
@@ -395,6 +396,7 @@ absl::StatusOr<PipelineResult> RunPipeline(Dataset& dataset, const PipelineOptio
   result.global_counters = std::move(global.counters);
   result.seconds.candidates = candidate_seconds.seconds();
   result.seconds.local = local_seconds.seconds();
+  result.seconds.local_csg = local_csg_seconds.seconds();
   result.seconds.total = SecondsSince(start);
   report.stage = "done";
   if (progress) progress(report);

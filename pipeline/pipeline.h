@@ -76,6 +76,7 @@ struct StageSeconds {
   double total = 0.0;
   double candidates = 0.0;  // generation + descriptors, summed over threads
   double local = 0.0;       // local steps, summed over threads
+  double local_csg = 0.0;   // of local: building their CSGs (LocalStepResult::csg_seconds)
   double global = 0.0;
 };
 

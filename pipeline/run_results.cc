@@ -60,6 +60,7 @@ nlohmann::json RunSummaryJson(const PipelineResult& result) {
           {"seconds", {{"total", result.seconds.total},
                        {"candidates", result.seconds.candidates},
                        {"local", result.seconds.local},
+                       {"local_csg", result.seconds.local_csg},
                        {"global", result.seconds.global}}}};
 }
 

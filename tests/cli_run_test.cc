@@ -51,9 +51,12 @@ TEST(CliRun, SameObjectsWithOneAndTwoThreadsAndEvalReadsThem) {
   EXPECT_GT(summary["frames_kept"].get<int>(), 0);
   EXPECT_LT(summary["frames_kept"].get<int>(), 528);
   EXPECT_GT(summary["objects"].get<int>(), 0);
-  for (const char* key : {"total", "candidates", "local", "global"}) {
+  for (const char* key : {"total", "candidates", "local", "local_csg", "global"}) {
     EXPECT_TRUE(summary["seconds"].contains(key)) << key;
   }
+  // Building the CSGs is a part of the local step's time.
+  EXPECT_GT(summary["seconds"]["local_csg"].get<double>(), 0.0);
+  EXPECT_LT(summary["seconds"]["local_csg"].get<double>(), summary["seconds"]["local"].get<double>());
   // Θ0 = motion & seq: every candidate's motion verdict is counted, and app never sees more
   // pairs than seq produced.
   EXPECT_EQ(summary["evaluations"]["motion"], summary["candidates"]);

@@ -390,6 +390,7 @@ absl::StatusOr<v1::LocalResultData> Worker::Process(const Identity& identity, co
   result.set_candidates(out.candidates);
   result.set_candidate_seconds(candidate_seconds);
   result.set_local_seconds(SecondsSince(local_start));
+  result.set_csg_seconds(out.local.csg_seconds);
   spdlog::info("task {}: {} frames, {} candidates, {} partial models in {:.2f} s", task.task_id(), frames,
                out.candidates, out.local.partial_models.size(), SecondsSince(start));
   return result;
