@@ -9,8 +9,10 @@
 #
 # Columns: avg F1 (mean F1 over the P-R curve), recall at 90% precision (largest recall among
 # the curve's points with precision >= 0.9; 0 when none reaches it), precision and recall with
-# every model (cluster size >= the smallest), total seconds of `lrod run`, and how many times
-# app and shape3d were evaluated (local + global steps). Runs one at a time (it measures time).
+# every model (cluster size >= the smallest), total seconds of `lrod run`, the seconds of its
+# local steps spent building CSGs (`seconds.local_csg`, summed over threads: the work Θseq
+# bounds, which the paper's 190x compares), and how many times app and shape3d were evaluated
+# (local + global steps). Runs one at a time (it measures time).
 set -euo pipefail
 
 LROD=${LROD:-build/dev/client/lrod}
@@ -38,8 +40,8 @@ expressions() {
 }
 join() { local out=$1; shift; for c in "$@"; do out+=" & $c"; done; echo "$out"; }
 
-echo "| stream | expression | avg F1 | recall at 90% precision | precision | recall | total s | app evaluations | shape3d evaluations |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+echo "| stream | expression | avg F1 | recall at 90% precision | precision | recall | total s | local CSG s | app evaluations | shape3d evaluations |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for preset in $PRESETS; do
   minutes=$KITCHEN_MINUTES
   [[ $preset == office ]] && minutes=$OFFICE_MINUTES
@@ -58,7 +60,8 @@ for preset in $PRESETS; do
         def f3: . * 1000 | round / 1000 | tostring;
         ([$e.pr_curve[] | select(.precision >= 0.9) | .recall] | max // 0) as $r90 |
         "| \($stream) | \($name) | \($e.avg_f1 | f3) | \($r90 | f3) | \($e.precision | f3) | " +
-        "\($e.recall | f3) | \($r.seconds.total * 10 | round / 10) | \(evals("app")) | \(evals("shape3d")) |"'
+        "\($e.recall | f3) | \($r.seconds.total * 10 | round / 10) | \($r.seconds.local_csg * 10 | round / 10) | " +
+        "\(evals("app")) | \(evals("shape3d")) |"'
     done < <(expressions)
   done
 done
