@@ -238,6 +238,32 @@ TEST(JoinHoveringParts, WhatHoversFlatAndJoinsNothingIsDroppedWhenAsked) {
             2u);
 }
 
+TEST(JoinHoveringParts, TwoFlatFacesRaisedSideBySideAreOneBody) {
+  // A tape dispenser seen from above: the top face of its 5 cm base beside the 2.7 cm roll that
+  // stands on the base. The base's sides were no candidate, so neither piece reaches down to
+  // the table.
+  const Eigen::Vector3f base_top_centre(0.0f, 0.0f, kTableZ + 0.047f);
+  const Eigen::Vector3f base_top_size(0.06f, 0.055f, 0.006f);
+  const Eigen::Vector3f roll_size(0.056f, 0.056f, 0.027f);
+  EXPECT_EQ(ClustersAfterJoining(base_top_centre, base_top_size, {0.0f, 0.057f, kTableZ + 0.0635f}, roll_size),
+            1u);
+  // Three centimetres apart: two things.
+  EXPECT_EQ(ClustersAfterJoining(base_top_centre, base_top_size, {0.0f, 0.087f, kTableZ + 0.0635f}, roll_size),
+            2u);
+  // Under 3 cm over the table, flat things side by side lie on it (or on a mat) on their own.
+  EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.015f}, base_top_size,
+                                 {0.0f, 0.057f, kTableZ + 0.0235f}, roll_size),
+            2u);
+  // A face that reaches the table in its views is a thing standing there: the mug-on-book rule
+  // holds (a mug 3 cm up on a book beside it is tested above).
+  EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.025f}, {0.06f, 0.055f, 0.05f},
+                                 {0.0f, 0.057f, kTableZ + 0.0635f}, roll_size),
+            2u);
+  // Never seen together.
+  EXPECT_EQ(ClustersAfterJoining(base_top_centre, base_top_size, {0.0f, 0.057f, kTableZ + 0.0635f}, roll_size, 5),
+            2u);
+}
+
 TEST(JoinHoveringParts, WhatStandsOnABoardSomeViewsMissedStaysApartFromTheBookBeneath) {
   // A bottle on a bookcase's board 30 cm above a book on the shelf below. Seen from about the
   // board's height, the board is a plane in only some views; in the others the bottle seems to

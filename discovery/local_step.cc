@@ -133,6 +133,13 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
   // A flat piece this high over its support is a seat or a board; lower, it may be the top face
   // of a box whose sides were no candidates (office seed 5's tissue box, 11.5 cm).
   constexpr float kMinFlatHover = 0.25f;
+  // Flat pieces raised this far over their support, few of whose views reach down to it, are
+  // faces of a body whose sides were no candidates (a tape dispenser's base top and its roll).
+  constexpr float kMinLift = 0.03f;
+  constexpr float kMaxLift = 0.10f;
+  constexpr float kMaxFaceGap = 0.01f;  // such faces touch: their footprints and heights meet
+  constexpr float kMaxReachingDownShare = 0.25f;  // of its views on a support, at most these
+                                                  // reach down under kMinLift
   const size_t n = clusters.size();
   if (n == 0 || (n == 1 && !rules.drop_flat)) return clusters;  // nothing to join
   std::vector<std::vector<Eigen::Vector3f>> world(candidates.size());
@@ -156,6 +163,7 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // across up
     float radius = 0.0f;
     float hover = 0.0f;  // median height of its bases over their supports
+    bool lifted = false;  // raised a little over its support, reaching down in few views
     std::vector<uint64_t> frames;  // ascending, distinct
   };
   std::vector<Part> parts(n);
@@ -197,6 +205,11 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     part.hovers = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews &&
                   part.hover >= kMinHover &&
                   static_cast<float>(touching) <= kMaxTouchingShare * static_cast<float>(bases.size());
+    const size_t reaching_down = static_cast<size_t>(
+        std::count_if(bases.begin(), bases.end(), [&](float b) { return b < kMinLift; }));
+    part.lifted = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews &&
+                  part.hover >= kMinLift && part.hover <= kMaxLift &&
+                  static_cast<float>(reaching_down) <= kMaxReachingDownShare * static_cast<float>(bases.size());
   }
   auto shared_frames = [](const Part& a, const Part& b) {
     size_t shared = 0;
@@ -262,6 +275,21 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     }
     const int foot = nearest_beneath(u, kMinGap, kMaxGap, flat);
     if (foot >= 0) sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(foot));
+  }
+  // Two flat faces raised over the support side by side, seen together, belong to one body.
+  auto raised_face = [&](size_t k) {
+    return rules.join && parts[k].lifted && flat(parts[k]) && clusters[k].size() >= 2;
+  };
+  for (size_t u = 0; u < n; ++u) {
+    if (!raised_face(u)) continue;
+    for (size_t l = u + 1; l < n; ++l) {
+      if (!raised_face(l)) continue;
+      const size_t fewer = std::min(parts[u].frames.size(), parts[l].frames.size());
+      if (2 * shared_frames(parts[u], parts[l]) < fewer) continue;
+      if ((parts[u].centre - parts[l].centre).norm() > parts[u].radius + parts[l].radius + kMaxFaceGap) continue;
+      if (parts[u].bottom > parts[l].top + kMaxFaceGap || parts[l].bottom > parts[u].top + kMaxFaceGap) continue;
+      sets.Union(static_cast<uint32_t>(u), static_cast<uint32_t>(l));
+    }
   }
   std::vector<std::vector<uint32_t>> joined;
   std::vector<int> slot(n, -1);
