@@ -395,7 +395,11 @@ void AddRunCommand(CLI::App& app) {
                   "Name of the stream in the store (default: from DATASET). Running the same stream "
                   "again re-uses its stored frames and adds a new job");
   run->add_option("--poses", args->poses, "Which poses to use: auto, odometry, groundtruth, none");
-  run->add_flag("--json", args->json, "Print a JSON summary instead of the table");
+  run->add_flag("--json", args->json,
+                "Print one JSON object instead of the summary: frames_read, frames_kept, sequences, "
+                "candidates, partial_models, objects, evaluations (per constraint), counters, and "
+                "seconds (total, ingest, candidates, local and the part of it building CSGs "
+                "local_csg, both summed over threads, global)");
   run->add_flag("--verbose", args->verbose, "Log the coordinator's and the worker's events (stderr)");
   run->add_flag("--print-config", args->print_config,
                 "Print the effective configuration (defaults, --config, flags) and exit");
