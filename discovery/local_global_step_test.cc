@@ -254,8 +254,8 @@ TEST(JoinHoveringParts, TwoFlatFacesRaisedSideBySideAreOneBody) {
   EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.015f}, base_top_size,
                                  {0.0f, 0.057f, kTableZ + 0.0235f}, roll_size),
             2u);
-  // A face that reaches the table in its views is a thing standing there: the mug-on-book rule
-  // holds (a mug 3 cm up on a book beside it is tested above).
+  // A piece that reaches down to the table is a thing standing there, and what rests on it
+  // stays apart (as a mug 3 cm up on a book, tested above).
   EXPECT_EQ(ClustersAfterJoining({0.0f, 0.0f, kTableZ + 0.025f}, {0.06f, 0.055f, 0.05f},
                                  {0.0f, 0.057f, kTableZ + 0.0635f}, roll_size),
             2u);

@@ -106,9 +106,9 @@ namespace internal {
 //   - Two flat clusters (at most 3 cm tall) raised 3-10 cm over their supports (the median of
 //     their bases, counted as for hovering), at most a quarter of whose bases lie under 3 cm,
 //     whose footprints across up (discs of their radii) and heights along it come within 1 cm
-//     of each other, seen in at least half the frames of the
-//     one seen in fewer, join: faces of one body whose sides were no candidates (a tape
-//     dispenser's base top beside the roll on it). Both need two candidates.
+//     of each other, seen in at least half the frames of the one seen in fewer, join: faces of
+//     one body whose sides were no candidates (a tape dispenser's base top beside the roll on
+//     it). Both need two candidates.
 // A thing resting on a wider one (a mug on a book) stays apart; any other hovering
 // flat piece is a shelf board the frame's planes missed or furniture, and what stands under a
 // missed board is seldom flat. Up is the mean normal of the candidates' horizontal supports in
