@@ -199,17 +199,16 @@ std::vector<std::vector<uint32_t>> JoinHoveringParts(std::span<const Candidate> 
     part.top = Median(tops);
     // Seen standing on a plane in more than a few views, it rests on a board that the other
     // views' planes missed (seen edge-on, or from below): a lamp's head never touches one.
-    const size_t touching = static_cast<size_t>(
-        std::count_if(bases.begin(), bases.end(), [&](float b) { return b < kMinHover; }));
+    const bool on_supports = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews;
+    // Whether at most `share` of the bases lie under `height`.
+    auto few_under = [&](float height, float share) {
+      const auto under = std::count_if(bases.begin(), bases.end(), [&](float b) { return b < height; });
+      return static_cast<float>(under) <= share * static_cast<float>(bases.size());
+    };
     part.hover = Median(bases);
-    part.hovers = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews &&
-                  part.hover >= kMinHover &&
-                  static_cast<float>(touching) <= kMaxTouchingShare * static_cast<float>(bases.size());
-    const size_t reaching_down = static_cast<size_t>(
-        std::count_if(bases.begin(), bases.end(), [&](float b) { return b < kMinLift; }));
-    part.lifted = 2 * bases.size() >= clusters[k].size() && bases.size() >= kMinHoveringViews &&
-                  part.hover >= kMinLift && part.hover <= kMaxLift &&
-                  static_cast<float>(reaching_down) <= kMaxReachingDownShare * static_cast<float>(bases.size());
+    part.hovers = on_supports && part.hover >= kMinHover && few_under(kMinHover, kMaxTouchingShare);
+    part.lifted = on_supports && part.hover >= kMinLift && part.hover <= kMaxLift &&
+                  few_under(kMinLift, kMaxReachingDownShare);
   }
   auto shared_frames = [](const Part& a, const Part& b) {
     size_t shared = 0;
