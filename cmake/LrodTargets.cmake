@@ -1,10 +1,12 @@
 # Helpers that give every lrod target the same flags.
 
-# Warnings as errors on our own code only.
+# Warnings as errors on our own code only, except in Release builds.
 # GCC 12 reports false -Warray-bounds / -Wstringop-overflow inside Eigen's SSE code for
-# fixed-size vectors; those two are off.
+# fixed-size vectors; those two are off. At -O3 (the `release` preset) it also reports false
+# positives from code inlined out of Eigen and std::string (-Waggressive-loop-optimizations,
+# -Wrestrict), so there warnings stay warnings; the `dev` build, which CI runs, keeps -Werror.
 function(lrod_warnings target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Werror
+  target_compile_options(${target} PRIVATE -Wall -Wextra $<$<NOT:$<CONFIG:Release>>:-Werror>
     -Wno-array-bounds -Wno-stringop-overflow)
 endfunction()
 
