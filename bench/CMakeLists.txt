@@ -25,3 +25,6 @@ add_test(NAME CandidateDiag.ReadsADatasetWithoutLabels
                  "${PROJECT_SOURCE_DIR}/../shared/data/real/7scenes_redkitchen")
 set_tests_properties(CandidateDiag.ReadsADatasetWithoutLabels PROPERTIES LABELS integration)
 lrod_executable(global_diag SOURCES global_diag.cc DEPS lrod_pipeline lrod_dataset lrod_discovery)
+
+# The object models' outlier removal: PCL's filter against StatisticalInliers' grid.
+lrod_executable(outlier_bench SOURCES outlier_bench.cc DEPS lrod_discovery benchmark::benchmark)

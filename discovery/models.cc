@@ -4,13 +4,13 @@
 #include <optional>
 
 #include <pcl/console/print.h>
-#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
 
 #include "absl/strings/str_cat.h"
 #include "discovery/features.h"
+#include "discovery/outlier_filter.h"
 #include "discovery/point_search.h"
 
 namespace lrod::discovery {
@@ -255,19 +255,13 @@ void ModelMerger::Add(const PointModel& part) {
 PointModel ModelMerger::Finish() {
   const ModelOptions options = state_->options;  // a copy: the state goes next
   PointModel merged = ModelOf(state_->grid);
-  state_.reset();  // the grid and the search tree go before the outlier filter's copies come
+  state_.reset();  // the grid and the search tree go before the outlier filter's grid comes
   if (options.outlier_neighbours <= 0 || merged.size() <= static_cast<size_t>(options.outlier_neighbours)) {
     return merged;
   }
-  auto cloud = std::make_shared<CloudXyz>();
-  cloud->reserve(merged.size());
-  for (const auto& p : merged.points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor;
-  sor.setInputCloud(cloud);
-  sor.setMeanK(options.outlier_neighbours);
-  sor.setStddevMulThresh(options.outlier_stddev);
-  pcl::Indices kept;
-  sor.filter(kept);
+  // The points lie on the voxel lattice; cells of 1.5 voxels were the fastest (bench/outlier_bench).
+  const std::vector<uint32_t> kept = StatisticalInliers(
+      merged.points, options.outlier_neighbours, options.outlier_stddev, 1.5f * options.voxel_size);
   PointModel out;
   out.points.reserve(kept.size());
   out.colors.reserve(kept.size());
