@@ -152,8 +152,14 @@ class RocksStore final : public Store {
   std::array<rocksdb::ColumnFamilyHandle*, kNumTables> tables_;  // nullptr: absent (read-only)
 };
 
+// `name`: the family's. The frames family is written uncompressed: its values are raw pixels
+// (IMAGE_ENCODING_RAW), on which Snappy saves almost nothing (a 2-minute kitchen store held 670 MB
+// for 605 MB of pixels) while compressing every flushed block cost about 1% of a run's CPU
+// (BENCHMARKS.md, session 28). Tables already written keep their compression; reads follow each
+// block's own.
 rocksdb::ColumnFamilyOptions FamilyOptions(const RocksStoreOptions& options,
-                                           const std::shared_ptr<rocksdb::Cache>& cache) {
+                                           const std::shared_ptr<rocksdb::Cache>& cache,
+                                           std::string_view name) {
   rocksdb::BlockBasedTableOptions table;
   table.block_cache = cache;
   table.cache_index_and_filter_blocks = true;
@@ -162,6 +168,7 @@ rocksdb::ColumnFamilyOptions FamilyOptions(const RocksStoreOptions& options,
   rocksdb::ColumnFamilyOptions family;
   family.write_buffer_size = options.write_buffer_bytes;
   family.table_factory.reset(rocksdb::NewBlockBasedTableFactory(table));
+  if (name == TableName(Table::kFrames)) family.compression = rocksdb::kNoCompression;
   return family;
 }
 
@@ -215,9 +222,10 @@ absl::StatusOr<std::unique_ptr<Store>> OpenRocksStore(const std::string& path,
   }
 
   const std::shared_ptr<rocksdb::Cache> cache = rocksdb::NewLRUCache(options.block_cache_bytes);
-  const rocksdb::ColumnFamilyOptions family_options = FamilyOptions(options, cache);
   std::vector<rocksdb::ColumnFamilyDescriptor> descriptors;
-  for (const std::string& name : names) descriptors.emplace_back(name, family_options);
+  for (const std::string& name : names) {
+    descriptors.emplace_back(name, FamilyOptions(options, cache, name));
+  }
 
   std::vector<rocksdb::ColumnFamilyHandle*> handles;
   rocksdb::DB* raw_db = nullptr;

@@ -24,7 +24,7 @@ namespace lrod::storage {
 enum class Table {
   kMeta,           // counters (next ids); key "meta"
   kStreams,        // stream name -> StreamRecord
-  kFrames,         // stream, sequence, index -> FrameData (compressed images)
+  kFrames,         // stream, sequence, index -> FrameData (raw or PNG images)
   kSequences,      // stream, sequence -> SequenceRecord
   kJobs,           // job id -> JobRecord
   kTasks,          // job id, task id -> TaskRecord

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <string>
 #include <thread>
@@ -341,6 +342,41 @@ TEST(RocksStore, LogsStayBoundedWhileOneFamilyIsIdle) {
   absl::StatusOr<std::optional<std::string>> value = (*store)->Get(Table::kJobs, "job 1");
   ASSERT_TRUE(value.ok()) << value.status();
   EXPECT_EQ(*value, "queued");
+}
+
+// The compression RocksDB's newest OPTIONS file records for each family.
+std::map<std::string, std::string> FamilyCompression(const fs::path& db) {
+  fs::path newest;
+  for (const auto& entry : fs::directory_iterator(db)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("OPTIONS-", 0) == 0 && (newest.empty() || name > newest.filename().string())) {
+      newest = entry.path();
+    }
+  }
+  std::map<std::string, std::string> compression;
+  std::ifstream in(newest);
+  std::string line, family;
+  while (std::getline(in, line)) {
+    if (line.rfind("[CFOptions \"", 0) == 0) family = line.substr(12, line.find('"', 12) - 12);
+    const size_t at = line.find("compression=");
+    if (!family.empty() && at != std::string::npos && line.find_first_not_of(' ') == at) {
+      compression[family] = line.substr(at + 12);
+    }
+  }
+  return compression;
+}
+
+// Raw pixels gain nothing from Snappy, which cost CPU at every flush; the small records keep it.
+TEST(RocksStore, FramesAreStoredUncompressed) {
+  TempDir dir;
+  {
+    absl::StatusOr<std::unique_ptr<Store>> store = OpenRocksStore(dir.path() / "db", SmallOptions());
+    ASSERT_TRUE(store.ok()) << store.status();
+  }
+  const std::map<std::string, std::string> compression = FamilyCompression(dir.path() / "db");
+  EXPECT_EQ(compression.at(std::string(TableName(Table::kFrames))), "kNoCompression");
+  EXPECT_EQ(compression.at(std::string(TableName(Table::kJobs))), "kSnappyCompression");
+  EXPECT_EQ(compression.at(std::string(TableName(Table::kObjects))), "kSnappyCompression");
 }
 
 TEST(RocksStore, DataPersistsAcrossReopen) {
