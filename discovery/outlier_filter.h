@@ -3,12 +3,12 @@
 // k-d tree: the same answer as pcl::StatisticalOutlierRemoval, found on a grid of cells.
 //
 // PCL's filter asks a k-d tree for the k nearest neighbours of every point, one point at a time;
-// on the object models that search was most of the global step's time (BENCHMARKS.md, session
-// 28). A model's points lie on a voxel lattice, so their neighbours are a cell or two away: the
-// search here looks at cubes of cells around each point, one ring wider at a time (skipping the
-// rows of cells beyond the k-th nearest seen), until no unseen point can be nearer than it. The distances are the k-d tree's (the
-// same float arithmetic), and the mean, deviation and threshold are computed as PCL computes
-// them, so the same points are kept.
+// on the object models that search was about half of the global step's time (BENCHMARKS.md,
+// session 28). A model's points lie on a voxel lattice, so their neighbours are a cell or two
+// away: the search here looks at cubes of cells around each point, one ring wider at a time
+// (skipping the rows of cells beyond the k-th nearest seen), until no unseen point can be nearer
+// than it. The distances are the k-d tree's (the same float arithmetic), and the mean, deviation
+// and threshold are computed as PCL computes them, so the same points are kept.
 
 #include <cstdint>
 #include <span>
