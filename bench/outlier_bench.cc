@@ -13,11 +13,9 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
-#include <pcl/filters/statistical_outlier_removal.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
 
 #include "discovery/outlier_filter.h"
+#include "discovery/testing/pcl_outlier_reference.h"
 
 namespace lrod::discovery {
 namespace {
@@ -68,14 +66,7 @@ const std::vector<Eigen::Vector3f>& MergedModel() {
 void BM_PclOutlierRemoval(benchmark::State& state) {
   const std::vector<Eigen::Vector3f>& model = MergedModel();
   for (auto _ : state) {
-    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-    for (const auto& p : model) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-    pcl::StatisticalOutlierRemoval<pcl::PointXYZ> filter;
-    filter.setInputCloud(cloud);
-    filter.setMeanK(kNeighbours);
-    filter.setStddevMulThresh(kStddev);
-    pcl::Indices kept;
-    filter.filter(kept);
+    std::vector<uint32_t> kept = testing::PclStatisticalInliers(model, kNeighbours, kStddev);
     benchmark::DoNotOptimize(kept.data());
   }
   state.counters["points"] = static_cast<double>(model.size());

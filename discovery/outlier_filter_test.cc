@@ -6,26 +6,13 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <pcl/filters/statistical_outlier_removal.h>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
+
+#include "discovery/testing/pcl_outlier_reference.h"
 
 namespace lrod::discovery {
 namespace {
 
-// What pcl::StatisticalOutlierRemoval keeps, as ModelMerger::Finish used to call it.
-std::vector<uint32_t> PclInliers(const std::vector<Eigen::Vector3f>& points, int neighbours,
-                                 double stddev_mul) {
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> filter;
-  filter.setInputCloud(cloud);
-  filter.setMeanK(neighbours);
-  filter.setStddevMulThresh(stddev_mul);
-  pcl::Indices kept;
-  filter.filter(kept);
-  return std::vector<uint32_t>(kept.begin(), kept.end());
-}
+using testing::PclStatisticalInliers;
 
 // A noisy sheet on a 3 mm lattice, bent and tilted, far from the origin (as an object model in
 // a room), with stray points around it, some points repeated, and the order shuffled.
@@ -52,7 +39,7 @@ TEST(StatisticalInliers, KeepsWhatPclsFilterKeepsOnModelLikeClouds) {
     const auto points = ModelLikeCloud(seed, Eigen::Vector3f(3.7f, -12.2f, 0.85f));
     for (const int k : {1, 5, 12}) {
       for (const double mul : {1.0, 2.0}) {
-        const auto want = PclInliers(points, k, mul);
+        const auto want = PclStatisticalInliers(points, k, mul);
         ASSERT_LT(want.size(), points.size()) << "the strays should go, seed " << seed;
         EXPECT_EQ(StatisticalInliers(points, k, mul, 0.0045f), want)
             << "seed " << seed << " k " << k << " stddev " << mul;
@@ -74,8 +61,8 @@ TEST(StatisticalInliers, KeepsWhatPclsFilterKeepsOnScatteredAndLongClouds) {
     // 40 m long and 1 mm cells: the grid must grow its cells to fit.
     long_thin.emplace_back(unit(random) * 40.0f, unit(random) * 0.01f, unit(random) * 0.01f);
   }
-  EXPECT_EQ(StatisticalInliers(scattered, 12, 2.0, 0.02f), PclInliers(scattered, 12, 2.0));
-  EXPECT_EQ(StatisticalInliers(long_thin, 12, 2.0, 0.001f), PclInliers(long_thin, 12, 2.0));
+  EXPECT_EQ(StatisticalInliers(scattered, 12, 2.0, 0.02f), PclStatisticalInliers(scattered, 12, 2.0));
+  EXPECT_EQ(StatisticalInliers(long_thin, 12, 2.0, 0.001f), PclStatisticalInliers(long_thin, 12, 2.0));
 }
 
 TEST(StatisticalInliers, DropsTheStrayPointOfALine) {
