@@ -12,6 +12,14 @@ endif()
 
 option(LROD_BUILD_TESTS "Build the test suites" ON)
 option(LROD_BUILD_BENCH "Build the benchmarks" ON)
+# Fault points (common/fault_point.h) are for tests: every build but Release has them.
+if(CMAKE_BUILD_TYPE STREQUAL "Release")
+  set(LROD_FAULT_POINTS_DEFAULT OFF)
+else()
+  set(LROD_FAULT_POINTS_DEFAULT ON)
+endif()
+option(LROD_FAULT_POINTS "Compile in the fault points that tests use to kill a process between two steps"
+       ${LROD_FAULT_POINTS_DEFAULT})
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

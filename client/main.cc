@@ -8,6 +8,7 @@
 
 #include "client/cli.h"
 #include "common/exit_codes.h"
+#include "common/fault_point.h"
 #include "common/memory.h"
 #include "discovery/models.h"
 
@@ -28,6 +29,11 @@ void OnRun(CLI::App* sub, std::function<CommandResult()> fn) {
 
 int main(int argc, char** argv) {
   lrod::LimitMallocArenas();  // before any thread starts
+  // A test build's fault point, before any thread that may reach it starts.
+  if (const absl::Status armed = lrod::fault::ArmFromEnvironment(); !armed.ok()) {
+    std::fprintf(stderr, "error: %s\n", std::string(armed.message()).c_str());
+    return lrod::kExitUsage;
+  }
   lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   // Logs (warnings, and --verbose's events) go to stderr: stdout carries --json's output.
   spdlog::set_default_logger(spdlog::stderr_color_mt("lrod"));

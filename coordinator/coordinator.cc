@@ -10,6 +10,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_join.h"
+#include "common/fault_point.h"
 #include "common/status_macros.h"
 #include "common/thread_pool.h"
 #include "coordinator/records.h"
@@ -241,6 +242,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
     record_.set_open_sequence_id(open_.has_value() ? open_->sequence_id() : 0);
     ToProto(sequencer_.state(), record_.mutable_sequencer());
     batch_.Put(Table::kStreams, keys::Stream(record_.name()), record_.SerializeAsString());
+    LROD_FAULT_POINT("ingest.before_write");
     absl::Status status = owner_->store_->Write(batch_);
     batch_ = WriteBatch();
     pending_frames_ = 0;
@@ -252,6 +254,7 @@ class Coordinator::Ingest final : public Coordinator::IngestSession {
                                                          "' failed: ", status.message()));
       return broken_;
     }
+    LROD_FAULT_POINT("ingest.stored");
     if (!closed_since_commit_ && !finished) return status;
     closed_since_commit_ = false;
     owner_->IngestCommitted(record_.name(), finished ? std::optional<uint64_t>(record_.ingests_finished())
@@ -423,7 +426,9 @@ absl::Status Coordinator::Recover() {
     return true;
   }));
   LROD_RETURN_IF_ERROR(parse_error);
+  const bool requeued = !batch.empty();
   LROD_RETURN_IF_ERROR(store_->Write(batch));
+  if (requeued) LROD_FAULT_POINT("recover.requeued");
   for (auto& [id, job] : jobs_) {
     std::sort(job.task_ids.begin(), job.task_ids.end());
     if (Finished(job.record.state())) continue;
@@ -650,6 +655,7 @@ absl::StatusOr<uint64_t> Coordinator::SubmitJob(const v1::SubmitJobRequest& requ
     meta_.set_next_task_id(first_task_id);
     return written;
   }
+  LROD_FAULT_POINT("submit.stored");
   const size_t num_created = created.size();
   QueueStoredTasksLocked(job, created);
   spdlog::info("job {}: {} tasks over {} kept frames of {}{}", job_id, num_created, job.record.frames(),
@@ -888,6 +894,7 @@ absl::StatusOr<v1::LeaseTaskReply> Coordinator::LeaseTask(const v1::WorkerIdenti
       if (first_lease) job.record.set_state(v1::JOB_STATE_QUEUED);
       return written;
     }
+    LROD_FAULT_POINT("lease.stored");
     queue_.pop_front();
     t = leased;
     spdlog::info("task {} (job {}): leased to worker {}, epoch {}", t.task_id(), t.job_id(), t.worker_id(), t.epoch());
@@ -1040,11 +1047,13 @@ absl::StatusOr<v1::CompleteTaskReply> Coordinator::CompleteTask(const v1::Comple
   batch.Put(Table::kTaskResults, keys::Task(t.job_id(), t.task_id()), stored.SerializeAsString());
   PutTaskLocked(done, batch);
   PutJobLocked(job, batch);
+  LROD_FAULT_POINT("complete_task.before_write");
   absl::Status written = store_->Write(batch);
   if (!written.ok()) {
     job.record = before;
     return written;
   }
+  LROD_FAULT_POINT("complete_task.stored");
   t = done;
   spdlog::info("task {} (job {}): done, {} partial models", t.task_id(), t.job_id(),
                stored.result().partial_models_size());
@@ -1357,12 +1366,14 @@ absl::Status Coordinator::RunGlobalStep(uint64_t job_id) {
   job.record.set_finished_ms(clock_->NowMs());
   PutJobLocked(job, batch);
   PutMetaLocked(batch);
+  LROD_FAULT_POINT("global.before_write");
   absl::Status written = store_->Write(batch);
   if (!written.ok()) {
     meta_ = meta_before;
     job.record = job_before;
     return written;
   }
+  LROD_FAULT_POINT("global.stored");
   spdlog::info("job {}: SUCCEEDED, {} objects from {} partial models (global step {:.2f} s)", job_id,
                num_clusters, partials.size(), seconds);
   return written;

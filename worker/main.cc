@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/exit_codes.h"
+#include "common/fault_point.h"
 #include "common/memory.h"
 #include "common/signals.h"
 #include "discovery/models.h"
@@ -16,6 +17,11 @@
 
 int main(int argc, char** argv) {
   lrod::LimitMallocArenas();  // before any thread starts
+  // A test build's fault point, before any thread that may reach it starts.
+  if (const absl::Status armed = lrod::fault::ArmFromEnvironment(); !armed.ok()) {
+    std::fprintf(stderr, "error: %s\n", std::string(armed.message()).c_str());
+    return lrod::kExitUsage;
+  }
   lrod::discovery::SilencePclConsole();  // ICP shortfalls are handled, not errors
   CLI::App app{
       "lrod-worker: processes the sequences of lrod jobs. Registers with the coordinator, leases a\n"
