@@ -34,3 +34,10 @@ add_dependencies(cli_cluster_test lrod)
 lrod_test(service_vs_pipeline_test SOURCES service_vs_pipeline_test.cc LABEL integration TIMEOUT 300
   DEPS lrod_pipeline lrod_dataset lrod_sim nlohmann_json::nlohmann_json)
 add_dependencies(service_vs_pipeline_test lrod)
+
+# `lrod run` killed at each fault point, then resumed: the objects of an uninterrupted run.
+if(LROD_FAULT_POINTS)
+  lrod_test(fault_points_test SOURCES fault_points_test.cc LABEL integration TIMEOUT 300
+    DEPS lrod_common nlohmann_json::nlohmann_json)
+  add_dependencies(fault_points_test lrod)
+endif()

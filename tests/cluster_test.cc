@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <filesystem>
 #include <thread>
@@ -12,6 +14,7 @@
 #include <grpcpp/grpcpp.h>
 #include <nlohmann/json.hpp>
 
+#include "common/build_config.h"
 #include "proto/grpc_util.h"
 #include "proto/lrod.grpc.pb.h"
 #include "tests/support/child_process.h"
@@ -76,11 +79,13 @@ class Coordinator {
  public:
   Coordinator(fs::path data_dir, int port, double lease_seconds)
       : data_dir_(std::move(data_dir)), port_(port), lease_seconds_(lease_seconds) {}
-  void Start() {
+  // `fault_point`: the LROD_FAULT_POINT it runs with (common/fault_point.h), none when empty.
+  void Start(const std::string& fault_point = "") {
     process_ = std::make_unique<ChildProcess>();
-    ASSERT_TRUE(process_->Start({CoordinatorBinary(), "--listen", address(), "--data-dir", data_dir_.string(),
-                                 "--lease-seconds", std::to_string(lease_seconds_)},
-                                data_dir_.string() + ".coordinator.log"));
+    std::vector<std::string> argv = {CoordinatorBinary(), "--listen", address(), "--data-dir", data_dir_.string(),
+                                     "--lease-seconds", std::to_string(lease_seconds_)};
+    if (!fault_point.empty()) argv.insert(argv.begin(), {"/usr/bin/env", "LROD_FAULT_POINT=" + fault_point});
+    ASSERT_TRUE(process_->Start(argv, data_dir_.string() + ".coordinator.log"));
     ASSERT_TRUE(process_->WaitForLog("listening on", 20s).has_value()) << process_->Log();
   }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
@@ -228,6 +233,71 @@ TEST_F(ClusterTest, KilledCoordinatorRestartsAndFinishesTheJob) {
   b->Kill(SIGKILL);
   fs::remove_all(dir);
 }
+
+#if LROD_FAULT_POINTS
+// The coordinator process killed at a fault point (common/fault_point.h) with two workers busy,
+// then restarted on the same data directory and port: the workers register again, what they
+// held under the dead coordinator's leases is queued again or already stored, and the job ends
+// with the embedded run's objects. An `ingest.` point kills it under `lrod ingest`, which is
+// then sent again: what was stored before the kill is not stored twice.
+class ClusterFaultTest : public ClusterTest, public ::testing::WithParamInterface<std::string> {};
+
+// `lease.stored:2` -> `lease_stored_2`: a test name, a folder name.
+std::string Identifier(std::string s) {
+  std::replace_if(s.begin(), s.end(), [](char c) { return !std::isalnum(static_cast<unsigned char>(c)); }, '_');
+  return s;
+}
+
+TEST_P(ClusterFaultTest, RestartedCoordinatorFinishesTheJob) {
+  const std::string spec = GetParam();
+  const std::string point = spec.substr(0, spec.find(':'));
+  const fs::path dir = FreshDir("fault_" + Identifier(spec));
+  Coordinator coordinator(dir / "data", testing::FreeLoopbackPort(), 5.0);
+  coordinator.Start(spec);
+  const bool in_ingest = point.rfind("ingest.", 0) == 0;
+  uint64_t job = 0;
+  std::unique_ptr<ChildProcess> a, b;
+  if (in_ingest) {
+    const auto cut = RunCommand(LrodBinary() + " ingest --json --coordinator " + coordinator.address() +
+                                " --stream kitchen " + Quoted(kDataset));
+    EXPECT_NE(cut.exit_code, 0) << "the ingest outlived its coordinator\n" << cut.out;
+  } else {
+    Ingest(coordinator.address(), "kitchen");
+    a = StartWorker(coordinator.address(), dir / "a.log");
+    b = StartWorker(coordinator.address(), dir / "b.log");
+    job = Submit(coordinator.address(), "kitchen");
+  }
+  ASSERT_EQ(coordinator.process().Wait(120s), std::optional<int>(128 + SIGKILL)) << coordinator.process().Log();
+  EXPECT_NE(coordinator.process().Log().find("lrod: fault point '" + point + "' reached"), std::string::npos)
+      << coordinator.process().Log();
+  coordinator.Start();
+  if (in_ingest) {
+    const auto again = Ingest(coordinator.address(), "kitchen");
+    // The frames stored before the kill are no-ops now; the stream ends up whole.
+    EXPECT_GT(again["frames_duplicate"].get<int>(), 0) << again.dump();
+    EXPECT_LT(again["frames_duplicate"].get<int>(), 528) << again.dump();
+    EXPECT_EQ(again["frames_durable"], 528) << again.dump();
+    a = StartWorker(coordinator.address(), dir / "a.log");
+    b = StartWorker(coordinator.address(), dir / "b.log");
+    job = Submit(coordinator.address(), "kitchen");
+  }
+  const auto status = Watch(coordinator.address(), job);
+  EXPECT_EQ(status["state"], "SUCCEEDED") << status.dump();
+  const auto objects = RunJson(LrodBinary() + " objects list --json --coordinator " + coordinator.address());
+  EXPECT_EQ(Keys(objects["objects"]), Keys((*embedded_)["objects"]));
+  a->Kill(SIGKILL);
+  b->Kill(SIGKILL);
+  fs::remove_all(dir);
+}
+
+// The ingest's third commit; a worker's second lease, not yet told; the first task's result,
+// stored but not acknowledged (its worker's retry reaches a coordinator that no longer knows
+// it); the objects built, not stored.
+INSTANTIATE_TEST_SUITE_P(CoordinatorKilled, ClusterFaultTest,
+                         ::testing::Values("ingest.stored:3", "lease.stored:2", "complete_task.stored",
+                                           "global.before_write"),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return Identifier(info.param); });
+#endif  // LROD_FAULT_POINTS
 
 // A worker whose lease expired cannot commit; a duplicate commit changes nothing. Driven by
 // hand through the worker RPCs, against a real coordinator process.
