@@ -28,6 +28,8 @@ inline constexpr std::string_view kPoints[] = {
                                //     the sequences it closed, the client has no reply.
     // Coordinator, jobs and tasks.
     "submit.stored",           // a job and its tasks are stored, not yet queued or answered;
+    "follow.stored",           // a job that follows an ingest stored the tasks of the sequences
+                               //     the ingest closed, not yet queued;
     "lease.stored",            // a task's lease is stored, its worker not yet told;
     "complete_task.before_write",  // a task's partial models are checked, not yet stored;
     "complete_task.stored",    // they are stored with the task DONE; no reply, and after the

@@ -746,6 +746,7 @@ absl::Status Coordinator::FollowIngestLocked(JobState& job, const std::string& s
     meta_.set_next_task_id(first_task_id);
     return written;
   }
+  LROD_FAULT_POINT("follow.stored");
   if (!created.empty()) {
     spdlog::info("job {}: {} more tasks from the ingest of {}", job.record.job_id(), created.size(), stream);
   }

@@ -58,6 +58,8 @@ const std::vector<FaultCase>& Cases() {
       // the stream has not made its task.
       {"IngestStoredClosingASequence", {"ingest.stored:4"}, "more tasks from the ingest"},
       {"SubmitStored", {"submit.stored"}, "ingest finished"},
+      // The first sequence's task stored by the job that follows the ingest, not yet queued.
+      {"FollowStored", {"follow.stored"}, "leased to worker"},
       {"LeaseStored", {"lease.stored:2"}},
       {"CompleteTaskBeforeWrite", {"complete_task.before_write"}},
       {"CompleteTaskStored", {"complete_task.stored"}},
