@@ -12,8 +12,8 @@ endif()
 
 option(LROD_BUILD_TESTS "Build the test suites" ON)
 option(LROD_BUILD_BENCH "Build the benchmarks" ON)
-# Fault points (common/fault_point.h) are for tests: every build but Release has them.
-if(CMAKE_BUILD_TYPE STREQUAL "Release")
+# Fault points (common/fault_point.h) are for tests: builds with tests have them, but Release.
+if(CMAKE_BUILD_TYPE STREQUAL "Release" OR NOT LROD_BUILD_TESTS)
   set(LROD_FAULT_POINTS_DEFAULT OFF)
 else()
   set(LROD_FAULT_POINTS_DEFAULT ON)

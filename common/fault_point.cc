@@ -22,8 +22,19 @@ struct ArmedPoint {
   std::atomic<uint64_t> arrivals{0};
 };
 
-// Set by Arm before the threads that reach points start; read-only afterwards.
-ArmedPoint* g_armed = nullptr;
+// Set by Arm before the threads that reach points start. A point armed before is left
+// allocated: a thread may still be reading it (tests arm several times in one process).
+std::atomic<ArmedPoint*> g_armed{nullptr};
+
+// At a normal exit, says so when the armed point was not reached often enough to kill: the
+// process ran to its end, which a test that meant to crash it must not take for a pass.
+void WarnIfNotReached() {
+  const ArmedPoint* armed = g_armed.load();
+  if (armed == nullptr) return;
+  const std::string line = absl::StrCat("lrod: fault point '", armed->name, "' was armed for arrival ", armed->hit,
+                                        " and reached ", armed->arrivals.load(), " times\n");
+  (void)!::write(STDERR_FILENO, line.data(), line.size());
+}
 
 // The points' names, for an error message. (This abseil's string_view is not std's: StrCat and
 // StrJoin take std::string.)
@@ -36,8 +47,7 @@ std::string PointList() {
 }  // namespace
 
 absl::Status Arm(const std::string& spec) {
-  delete g_armed;
-  g_armed = nullptr;
+  g_armed.store(nullptr);
   if (spec.empty()) return absl::OkStatus();
   std::string_view name = std::string_view(spec);
   uint64_t hit = 1;
@@ -58,10 +68,21 @@ absl::Status Arm(const std::string& spec) {
     return absl::InvalidArgumentError(absl::StrCat(
         kVariable, "=", spec, ": this build has no fault points (configure it with -DLROD_FAULT_POINTS=ON)"));
   }
-  g_armed = new ArmedPoint;
-  g_armed->name = std::string(name);
-  g_armed->hit = hit;
+  auto* armed = new ArmedPoint;
+  armed->name = std::string(name);
+  armed->hit = hit;
+  static const bool registered = std::atexit(WarnIfNotReached) == 0;
+  (void)registered;
+  g_armed.store(armed);
   return absl::OkStatus();
+}
+
+absl::Status RefuseArming(std::string_view program) {
+  const char* spec = std::getenv(kVariable);
+  if (spec == nullptr || *spec == '\0') return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(kVariable, "=", spec, ": ", std::string(program),
+                                                 " reaches no fault point; they are in the coordinator "
+                                                 "(lrod-coordinator, lrod run)"));
 }
 
 absl::Status ArmFromEnvironment() {
@@ -70,7 +91,7 @@ absl::Status ArmFromEnvironment() {
 }
 
 void Reached(std::string_view name) {
-  ArmedPoint* armed = g_armed;
+  ArmedPoint* armed = g_armed.load(std::memory_order_acquire);
   if (armed == nullptr || name != armed->name) return;
   const uint64_t arrival = armed->arrivals.fetch_add(1) + 1;
   if (arrival != armed->hit) return;

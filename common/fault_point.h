@@ -7,9 +7,11 @@
 //   LROD_FAULT_POINT=complete_task.stored     the first time the point is reached
 //   LROD_FAULT_POINT=complete_task.stored:2   the second time
 //
-// Only builds configured with -DLROD_FAULT_POINTS=ON (the default except in Release) compile the
-// points in; elsewhere LROD_FAULT_POINT(...) checks its name at compile time and does nothing,
-// and a process started with the variable set refuses to run (ArmFromEnvironment).
+// Only builds configured with -DLROD_FAULT_POINTS=ON (the default where tests are built, except
+// in Release) compile the points in; elsewhere LROD_FAULT_POINT(...) checks its name at compile
+// time and does nothing, and a process started with the variable set refuses to run
+// (ArmFromEnvironment). The points are in the coordinator, so in lrod-coordinator and in `lrod
+// run`; a process that ends without reaching its armed point says so on stderr at exit.
 
 #include <string>
 #include <string_view>
@@ -34,6 +36,8 @@ inline constexpr std::string_view kPoints[] = {
     "complete_task.before_write",  // a task's partial models are checked, not yet stored;
     "complete_task.stored",    // they are stored with the task DONE; no reply, and after the
                                //     last task the global step is not yet scheduled;
+    "expire.stored",           // expired leases are stored as failed attempts (their tasks
+                               //     queued again, or the job FAILED), not yet leased;
     "recover.requeued",        // a restarted coordinator stored the leases it found and
                                //     queued again (reached only when there were some);
     // Coordinator, global step.
@@ -52,6 +56,10 @@ constexpr bool IsKnown(std::string_view name) {
 // name, a bad N, or the variable set in a build without fault points is INVALID_ARGUMENT naming
 // the variable: a test that meant to crash somewhere must not pass by running to the end.
 absl::Status ArmFromEnvironment();
+
+// For a program that has no fault points (lrod-worker): INVALID_ARGUMENT when the variable is
+// set, so that it is not silently ignored.
+absl::Status RefuseArming(std::string_view program);
 
 // What ArmFromEnvironment does with the variable's value `spec` (empty: nothing armed). Before
 // any thread that may reach a point starts; tests call it directly.

@@ -1133,6 +1133,7 @@ void Coordinator::ExpireLeases() {
     for (auto& [id, t] : before) tasks_[id] = t;  // try again on the next round
     return;
   }
+  LROD_FAULT_POINT("expire.stored");
   changed_.notify_all();
 }
 

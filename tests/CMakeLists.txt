@@ -38,6 +38,6 @@ add_dependencies(service_vs_pipeline_test lrod)
 # `lrod run` killed at each fault point, then resumed: the objects of an uninterrupted run.
 if(LROD_FAULT_POINTS)
   lrod_test(fault_points_test SOURCES fault_points_test.cc LABEL integration TIMEOUT 300
-    DEPS lrod_common nlohmann_json::nlohmann_json)
+    DEPS lrod_common lrod_coordinator nlohmann_json::nlohmann_json)
   add_dependencies(fault_points_test lrod)
 endif()

@@ -290,13 +290,38 @@ TEST_P(ClusterFaultTest, RestartedCoordinatorFinishesTheJob) {
   fs::remove_all(dir);
 }
 
-// The ingest's third commit; a worker's second lease, not yet told; the first task's result,
-// stored but not acknowledged (its worker's retry reaches a coordinator that no longer knows
-// it); the objects built, not stored.
+// The ingest's third commit; the coordinator's second lease, its worker not yet told; the first
+// task's result, stored but not acknowledged (its worker's retry reaches a coordinator that
+// no longer knows it); the objects built, not stored.
 INSTANTIATE_TEST_SUITE_P(CoordinatorKilled, ClusterFaultTest,
                          ::testing::Values("ingest.stored:3", "lease.stored:2", "complete_task.stored",
                                            "global.before_write"),
                          [](const ::testing::TestParamInfo<std::string>& info) { return Identifier(info.param); });
+
+// A worker killed holding a lease; the coordinator dies right after storing the expired lease
+// as a failed attempt. Restarted, it leases the task again to another worker.
+TEST_F(ClusterTest, CoordinatorKilledAfterStoringAnExpiredLease) {
+  const fs::path dir = FreshDir("fault_expire");
+  Coordinator coordinator(dir / "data", testing::FreeLoopbackPort(), 2.0);
+  coordinator.Start("expire.stored");
+  Ingest(coordinator.address(), "kitchen");
+  auto victim = StartWorker(coordinator.address(), dir / "victim.log");
+  const uint64_t job = Submit(coordinator.address(), "kitchen");
+  ASSERT_TRUE(victim->WaitForLog("task [0-9]+ .*started", 60s).has_value()) << victim->Log();
+  victim->Kill(SIGKILL);  // holding a lease
+  ASSERT_EQ(coordinator.process().Wait(60s), std::optional<int>(128 + SIGKILL)) << coordinator.process().Log();
+  EXPECT_NE(coordinator.process().Log().find("lease expired"), std::string::npos) << coordinator.process().Log();
+  EXPECT_NE(coordinator.process().Log().find("lrod: fault point 'expire.stored' reached"), std::string::npos)
+      << coordinator.process().Log();
+  coordinator.Start();
+  auto survivor = StartWorker(coordinator.address(), dir / "survivor.log");
+  const auto status = Watch(coordinator.address(), job);
+  EXPECT_EQ(status["state"], "SUCCEEDED") << status.dump();
+  const auto objects = RunJson(LrodBinary() + " objects list --json --coordinator " + coordinator.address());
+  EXPECT_EQ(Keys(objects["objects"]), Keys((*embedded_)["objects"]));
+  survivor->Kill(SIGKILL);
+  fs::remove_all(dir);
+}
 #endif  // LROD_FAULT_POINTS
 
 // A worker whose lease expired cannot commit; a duplicate commit changes nothing. Driven by

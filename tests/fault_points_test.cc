@@ -5,8 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -14,6 +17,10 @@
 #include <nlohmann/json.hpp>
 
 #include "common/fault_point.h"
+#include "coordinator/records.h"
+#include "coordinator/store_layout.h"
+#include "proto/lrod.pb.h"
+#include "storage/store.h"
 #include "tests/support/child_process.h"
 #include "tests/support/run_command.h"
 
@@ -24,7 +31,7 @@ using testing::LrodBinary;
 using testing::RunCommand;
 namespace fs = std::filesystem;
 
-// Two sequences (77 kept frames, 6 ingest commits, 2 tasks), 24 objects, about 4 s.
+// Two sequences (77 kept frames, 2 tasks), 24 objects, about 4 s.
 constexpr char kStream[] = "sim:kitchen?minutes=0.4&seed=3";
 
 fs::path FreshDir(const std::string& name) {
@@ -39,38 +46,138 @@ nlohmann::json Objects(const fs::path& data_dir) {
   return nlohmann::json::parse(r.out)["objects"];
 }
 
+// What the killed runs left in the store: job 1, its tasks in id order, the stream.
+struct Stored {
+  std::optional<v1::JobRecord> job;
+  std::vector<v1::TaskRecord> tasks;
+  std::optional<v1::StreamRecord> stream;
+  int Tasks(v1::TaskState state) const {
+    return static_cast<int>(std::count_if(tasks.begin(), tasks.end(),
+                                          [&](const v1::TaskRecord& t) { return t.state() == state; }));
+  }
+};
+
+Stored ReadStore(const fs::path& data_dir, const std::string& stream) {
+  Stored out;
+  absl::StatusOr<std::unique_ptr<storage::Store>> store = coordinator::OpenDataDir(data_dir.string(), true);
+  EXPECT_TRUE(store.ok()) << store.status();
+  if (!store.ok()) return out;
+  auto job = coordinator::ReadRecord<v1::JobRecord>(**store, storage::Table::kJobs, coordinator::keys::Job(1));
+  EXPECT_TRUE(job.ok()) << job.status();
+  if (job.ok()) out.job = *job;
+  auto stream_record =
+      coordinator::ReadRecord<v1::StreamRecord>(**store, storage::Table::kStreams, coordinator::keys::Stream(stream));
+  EXPECT_TRUE(stream_record.ok()) << stream_record.status();
+  if (stream_record.ok()) out.stream = *stream_record;
+  const absl::Status scanned =
+      (*store)->Scan(storage::Table::kTasks, "", "", [&](std::string_view key, std::string_view value) {
+        auto task = coordinator::ParseRecord<v1::TaskRecord>(value, "tasks", key);
+        EXPECT_TRUE(task.ok()) << task.status();
+        if (task.ok()) out.tasks.push_back(*task);
+        return task.ok();
+      });
+  EXPECT_TRUE(scanned.ok()) << scanned;
+  return out;
+}
+
 struct FaultCase {
   std::string name;
   // One `lrod run` killed at each of these (LROD_FAULT_POINT values), one after the other.
   std::vector<std::string> kills;
-  // What the last killed run had not done yet (its --verbose log must not hold it).
-  std::string not_yet = "SUCCEEDED";
-  // The last kill came after the job's objects were stored: nothing is left to resume.
-  bool done_before_kill = false;
+  // What the store holds after the last kill: the window the case is about.
+  std::function<void(const Stored&)> expect_stored;
+  // The last kill came after the job's objects were stored: the next run is a new job.
+  bool job_done_at_kill = false;
 };
 
 void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.name; }
 
+// The stream has 77 kept frames: ingest commits after kept frames 16, 32 and 48; the 51st
+// closes the first sequence (50 frames) and is committed at once (commit 4); then frame 67
+// (5) and the end of the ingest, which closes the second sequence (6). Its job follows the
+// ingest: it takes each closed sequence's task after the commit that stored it.
 const std::vector<FaultCase>& Cases() {
+  using v1::TASK_STATE_DONE, v1::TASK_STATE_LEASED, v1::TASK_STATE_QUEUED;
   static const std::vector<FaultCase> cases = {
-      {"IngestBeforeWrite", {"ingest.before_write:3"}},
-      // The fourth commit is the one that stores the first closed sequence: the job that follows
-      // the stream has not made its task.
-      {"IngestStoredClosingASequence", {"ingest.stored:4"}, "more tasks from the ingest"},
-      {"SubmitStored", {"submit.stored"}, "ingest finished"},
-      // The first sequence's task stored by the job that follows the ingest, not yet queued.
-      {"FollowStored", {"follow.stored"}, "leased to worker"},
-      {"LeaseStored", {"lease.stored:2"}},
-      {"CompleteTaskBeforeWrite", {"complete_task.before_write"}},
-      {"CompleteTaskStored", {"complete_task.stored"}},
+      {"IngestBeforeWrite", {"ingest.before_write:3"},
+       [](const Stored& s) {
+         ASSERT_TRUE(s.stream.has_value());
+         EXPECT_EQ(s.stream->sequences_closed(), 0u);
+         EXPECT_TRUE(s.tasks.empty());
+       }},
+      // The first sequence is stored, and its job has no task for it.
+      {"IngestStoredClosingASequence", {"ingest.stored:4"},
+       [](const Stored& s) {
+         ASSERT_TRUE(s.stream.has_value());
+         EXPECT_EQ(s.stream->sequences_closed(), 1u);
+         EXPECT_TRUE(s.tasks.empty());
+         EXPECT_EQ(s.job->awaiting_streams_size(), 1);
+       }},
+      // The ingest is stored as finished, and its job still awaits it, with one task of two.
+      {"IngestStoredAtItsEnd", {"ingest.stored:6"},
+       [](const Stored& s) {
+         ASSERT_TRUE(s.stream.has_value());
+         EXPECT_EQ(s.stream->ingests_finished(), 1u);
+         EXPECT_EQ(s.stream->sequences_closed(), 2u);
+         EXPECT_EQ(s.tasks.size(), 1u);
+         EXPECT_EQ(s.job->awaiting_streams_size(), 1);
+       }},
+      {"SubmitStored", {"submit.stored"},
+       [](const Stored& s) {
+         EXPECT_EQ(s.job->state(), v1::JOB_STATE_QUEUED);
+         EXPECT_FALSE(s.stream.has_value()) << "the ingest had begun";
+       }},
+      // The first sequence's task, stored and not yet queued.
+      {"FollowStored", {"follow.stored"},
+       [](const Stored& s) {
+         ASSERT_EQ(s.tasks.size(), 1u);
+         EXPECT_EQ(s.Tasks(TASK_STATE_QUEUED), 1);
+         EXPECT_EQ(s.job->awaiting_streams_size(), 1);
+       }},
+      // The second sequence's task, with the job no longer awaiting the stream.
+      {"FollowStoredAtTheIngestsEnd", {"follow.stored:2"},
+       [](const Stored& s) {
+         ASSERT_EQ(s.tasks.size(), 2u);
+         EXPECT_EQ(s.tasks[1].state(), TASK_STATE_QUEUED);
+         EXPECT_EQ(s.job->awaiting_streams_size(), 0);
+       }},
+      {"LeaseStored", {"lease.stored:2"},
+       [](const Stored& s) {
+         ASSERT_EQ(s.tasks.size(), 2u);
+         EXPECT_EQ(s.tasks[1].state(), TASK_STATE_LEASED);
+         EXPECT_EQ(s.tasks[1].epoch(), 1u);
+       }},
+      {"CompleteTaskBeforeWrite", {"complete_task.before_write"},
+       [](const Stored& s) { EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 0); }},
+      {"CompleteTaskStored", {"complete_task.stored"}, [](const Stored& s) { EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 1); }},
       // The last task stored: its job's global step was not scheduled.
-      {"LastCompleteTaskStored", {"complete_task.stored:2"}, "global step begins"},
-      // A lease left by the first crash is queued again by the second run, which dies there.
-      {"RecoverRequeued", {"lease.stored:2", "recover.requeued"}},
+      {"LastCompleteTaskStored", {"complete_task.stored:2"},
+       [](const Stored& s) {
+         EXPECT_EQ(s.tasks.size(), 2u);
+         EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 2);
+         EXPECT_EQ(s.job->state(), v1::JOB_STATE_RUNNING);
+       }},
+      // The lease the first crash left is queued again, under a new epoch, by the second run,
+      // which dies there.
+      {"RecoverRequeued", {"lease.stored:2", "recover.requeued"},
+       [](const Stored& s) {
+         ASSERT_EQ(s.tasks.size(), 2u);
+         EXPECT_EQ(s.Tasks(TASK_STATE_LEASED), 0);
+         EXPECT_EQ(s.tasks[1].state(), TASK_STATE_QUEUED);
+         EXPECT_EQ(s.tasks[1].epoch(), 2u);
+       }},
       // Killed twice at the same step: the second run finishes the other task and dies.
-      {"CompleteTaskStoredTwice", {"complete_task.stored", "complete_task.stored"}},
-      {"GlobalBeforeWrite", {"global.before_write"}},
-      {"GlobalStored", {"global.stored"}, "", /*done_before_kill=*/true},
+      {"CompleteTaskStoredTwice", {"complete_task.stored", "complete_task.stored"},
+       [](const Stored& s) { EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 2); }},
+      {"GlobalBeforeWrite", {"global.before_write"},
+       [](const Stored& s) {
+         EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 2);
+         EXPECT_EQ(s.job->state(), v1::JOB_STATE_RUNNING);
+         EXPECT_EQ(s.job->objects(), 0u);
+       }},
+      {"GlobalStored", {"global.stored"},
+       [](const Stored& s) { EXPECT_EQ(s.job->state(), v1::JOB_STATE_SUCCEEDED); },
+       /*job_done_at_kill=*/true},
   };
   return cases;
 }
@@ -82,14 +189,20 @@ class FaultPointTest : public ::testing::TestWithParam<FaultCase> {
     const fs::path dir = FreshDir("clean");
     const auto run = RunCommand(LrodBinary() + " run '" + kStream + "' --json --data-dir " + dir.string());
     ASSERT_EQ(run.exit_code, 0) << run.err;
+    stream_ = new std::string(nlohmann::json::parse(run.out)["stream"]);
     clean_ = new nlohmann::json(Objects(dir));
     ASSERT_FALSE(clean_->empty());
     fs::remove_all(dir);
   }
-  static void TearDownTestSuite() { delete clean_; }
+  static void TearDownTestSuite() {
+    delete clean_;
+    delete stream_;
+  }
   static nlohmann::json* clean_;
+  static std::string* stream_;
 };
 nlohmann::json* FaultPointTest::clean_ = nullptr;
+std::string* FaultPointTest::stream_ = nullptr;
 
 TEST_P(FaultPointTest, NextRunEndsWithTheObjectsOfAnUninterruptedOne) {
   const FaultCase& c = GetParam();
@@ -105,19 +218,22 @@ TEST_P(FaultPointTest, NextRunEndsWithTheObjectsOfAnUninterruptedOne) {
     const std::string point = spec.substr(0, spec.find(':'));
     ASSERT_EQ(*status, 128 + SIGKILL) << spec << ": not killed at its fault point\n" << run.Log();
     EXPECT_NE(run.Log().find("lrod: fault point '" + point + "' reached"), std::string::npos) << run.Log();
-    if (&spec == &c.kills.back() && !c.not_yet.empty()) {
-      EXPECT_EQ(run.Log().find(c.not_yet), std::string::npos) << spec << ": killed after '" << c.not_yet << "'\n"
-                                                              << run.Log();
-    }
   }
-  if (c.done_before_kill) {
-    // The job was stored as finished: the killed run's objects are there, with nothing to resume.
-    EXPECT_EQ(Objects(dir), *clean_);
+  const Stored stored = ReadStore(dir, *stream_);
+  ASSERT_TRUE(stored.job.has_value());
+  c.expect_stored(stored);
+  const auto next = RunCommand(LrodBinary() + " run '" + kStream + "' --json --data-dir " + dir.string());
+  ASSERT_EQ(next.exit_code, 0) << next.err;
+  if (c.job_done_at_kill) {
+    // Job 1 finished before the kill, with the objects of an uninterrupted run; the next run
+    // is a second job on the stored frames, as after any run, and adds the same objects.
+    EXPECT_EQ(nlohmann::json::parse(next.out)["job_id"], 2);
+    const nlohmann::json objects = Objects(dir);
+    ASSERT_EQ(objects.size(), 2 * clean_->size());
+    EXPECT_EQ(nlohmann::json(std::vector<nlohmann::json>(objects.begin(), objects.begin() + clean_->size())), *clean_);
   } else {
-    const auto resumed = RunCommand(LrodBinary() + " run '" + kStream + "' --json --data-dir " + dir.string());
-    ASSERT_EQ(resumed.exit_code, 0) << resumed.err;
-    EXPECT_EQ(nlohmann::json::parse(resumed.out)["job_id"], 1) << "the interrupted job, not a new one";
-    EXPECT_NE(resumed.err.find("resuming job 1"), std::string::npos) << resumed.err;
+    EXPECT_EQ(nlohmann::json::parse(next.out)["job_id"], 1) << "the interrupted job, not a new one";
+    EXPECT_NE(next.err.find("resuming job 1"), std::string::npos) << next.err;
     EXPECT_EQ(Objects(dir), *clean_);
   }
   fs::remove_all(dir);
@@ -127,12 +243,14 @@ TEST_P(FaultPointTest, NextRunEndsWithTheObjectsOfAnUninterruptedOne) {
 INSTANTIATE_TEST_SUITE_P(EveryPoint, FaultPointTest, ::testing::ValuesIn(Cases()),
                          [](const ::testing::TestParamInfo<FaultCase>& info) { return info.param.name; });
 
-// Every point of the list is killed at in some case above: none is left untested.
+// Every point of the list is killed at in some case above, or in the cluster tests: none is
+// left untested.
 TEST(FaultPoints, EachIsKilledAtInSomeCase) {
   std::set<std::string> tested;
   for (const FaultCase& c : Cases()) {
     for (const std::string& spec : c.kills) tested.insert(spec.substr(0, spec.find(':')));
   }
+  tested.insert("expire.stored");  // leases expire only in a cluster: tests/cluster_test.cc
   for (std::string_view p : fault::kPoints) EXPECT_EQ(tested.count(std::string(p)), 1u) << p;
 }
 

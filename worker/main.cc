@@ -17,8 +17,8 @@
 
 int main(int argc, char** argv) {
   lrod::LimitMallocArenas();  // before any thread starts
-  // A test build's fault point, before any thread that may reach it starts.
-  if (const absl::Status armed = lrod::fault::ArmFromEnvironment(); !armed.ok()) {
+  // The fault points are the coordinator's: a worker asked to stop at one refuses to start.
+  if (const absl::Status armed = lrod::fault::RefuseArming("lrod-worker"); !armed.ok()) {
     std::fprintf(stderr, "error: %s\n", std::string(armed.message()).c_str());
     return lrod::kExitUsage;
   }
