@@ -1,4 +1,7 @@
 # End-to-end tests of the binaries (real processes, real files) and cross-module real-data tests.
+if(NOT LROD_BUILD_TESTS)
+  return()
+endif()
 lrod_test(cli_constraints_test SOURCES cli_constraints_test.cc LABEL integration DEPS nlohmann_json::nlohmann_json)
 add_dependencies(cli_constraints_test lrod)
 lrod_test(cli_eval_test SOURCES cli_eval_test.cc LABEL integration
@@ -41,3 +44,10 @@ if(LROD_FAULT_POINTS)
     DEPS lrod_common lrod_coordinator nlohmann_json::nlohmann_json)
   add_dependencies(fault_points_test lrod)
 endif()
+
+# deploy/ (Dockerfile, compose, Kubernetes) against this build's binaries: commands, options,
+# ports, volumes, and the Debian packages of the libraries they load. Debian's Python, with
+# python3-yaml from scripts/setup.
+add_test(NAME Deploy.ManifestsMatchTheBinaries
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/deploy_check.py ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+set_tests_properties(Deploy.ManifestsMatchTheBinaries PROPERTIES LABELS integration TIMEOUT 60)
