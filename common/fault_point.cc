@@ -36,8 +36,8 @@ void WarnIfNotReached() {
   (void)!::write(STDERR_FILENO, line.data(), line.size());
 }
 
-// The points' names, for an error message. (This abseil's string_view is not std's: StrCat and
-// StrJoin take std::string.)
+// The points' names, for an error message. (This abseil's string_view is its own type, not
+// std's: StrCat is given std::string.)
 std::string PointList() {
   std::string out;
   for (std::string_view p : kPoints) out += (out.empty() ? "" : ", ") + std::string(p);
@@ -49,7 +49,7 @@ std::string PointList() {
 absl::Status Arm(const std::string& spec) {
   g_armed.store(nullptr);
   if (spec.empty()) return absl::OkStatus();
-  std::string_view name = std::string_view(spec);
+  std::string_view name = spec;
   uint64_t hit = 1;
   if (const size_t colon = spec.rfind(':'); colon != std::string::npos) {
     name = name.substr(0, colon);
