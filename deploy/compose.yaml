@@ -21,8 +21,9 @@ services:
       timeout: 5s
       retries: 3
       start_period: 30s
-    # SIGTERM: stop leasing, finish the calls in flight (--grace-seconds), flush, exit 0.
-    stop_grace_period: 30s
+    # SIGTERM: stop leasing, finish the calls in flight (--grace-seconds), flush, let a global
+    # step in progress end, exit 0. Killed past this period, the step runs again after a restart.
+    stop_grace_period: 120s
     restart: unless-stopped
   worker:
     image: lrod:0.1.0

@@ -10,11 +10,13 @@ cluster):
 - the coordinator's grace period on SIGTERM exceeds its --grace-seconds;
 - the Dockerfile copies the three binaries from where the build puts them, and its user and
   the project's version are those of the manifests;
-- runtime-packages.txt holds the Debian package of every library the binaries load.
+- runtime-packages.txt names packages that exist and holds the one of every library the
+  binaries load (read from this build; the release build links the same libraries).
 
 Usage: deploy_check.py SOURCE_DIR BUILD_DIR. Prints one line per problem; exit 1 if any.
 """
 
+import json
 import re
 import subprocess
 import sys
@@ -39,7 +41,8 @@ def help_options(build, command):
     out = subprocess.run([str(binary), *command[1:], "--help"], capture_output=True, text=True, check=False)
     if out.returncode != 0:
         return None
-    return set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]*)", out.stdout))
+    # CLI11 lists each option at the start of a line: "  --listen TEXT=..." or "  -h,--help".
+    return set(re.findall(r"^\s+(?:-\w,)?(--[a-z][a-z0-9-]*)", out.stdout, re.M))
 
 
 def check_command(where, command, build):
@@ -66,6 +69,18 @@ def port_of(address):
     return int(address.rsplit(":", 1)[1])
 
 
+def check_listens_outside(where, address):
+    """A --listen that workers in other containers can reach: all interfaces, not loopback."""
+    if address.rsplit(":", 1)[0] not in ("0.0.0.0", "[::]"):
+        problem(where, f"--listen {address} is not reachable from other containers (use 0.0.0.0)")
+
+
+def seconds(duration):
+    """A compose duration such as "120s" or "2m", in seconds."""
+    match = re.fullmatch(r"(\d+)(s|m)", str(duration))
+    return int(match.group(1)) * (60 if match.group(2) == "m" else 1) if match else 0
+
+
 def main(source, build):
     deploy = source / "deploy"
 
@@ -74,7 +89,10 @@ def main(source, build):
     services = compose["services"]
     coordinator = check_command("compose coordinator", services["coordinator"]["command"], build)
     worker = check_command("compose worker", services["worker"]["command"], build)
+    check_listens_outside("compose coordinator", coordinator.get("--listen", ""))
     listen = port_of(coordinator.get("--listen", ":0"))
+    if seconds(services["coordinator"].get("stop_grace_period")) <= float(coordinator.get("--grace-seconds", "10")):
+        problem("compose coordinator", "stop_grace_period does not exceed --grace-seconds")
     if f"{listen}:{listen}" not in services["coordinator"].get("ports", []):
         problem("compose coordinator", f"does not publish its --listen port {listen}")
     if worker.get("--coordinator") != f"coordinator:{listen}":
@@ -101,11 +119,12 @@ def main(source, build):
     pod = statefulset["spec"]["template"]["spec"]
     container = pod["containers"][0]
     k8s_coordinator = check_command("k8s coordinator", container["command"], build)
+    check_listens_outside("k8s coordinator", k8s_coordinator.get("--listen", ""))
     k8s_listen = port_of(k8s_coordinator.get("--listen", ":0"))
     container_ports = {p["name"]: p["containerPort"] for p in container["ports"]}
     if container_ports.get("grpc") != k8s_listen:
         problem("k8s coordinator", f"containerPort grpc {container_ports.get('grpc')} is not --listen {k8s_listen}")
-    for probe in ("readinessProbe", "livenessProbe"):
+    for probe in ("startupProbe", "readinessProbe", "livenessProbe"):
         if container[probe]["grpc"]["port"] != k8s_listen:
             problem("k8s coordinator", f"{probe} asks another port than --listen")
     service_port = service["spec"]["ports"][0]
@@ -127,13 +146,22 @@ def main(source, build):
     if k8s_worker.get("--coordinator") != expected:
         problem("k8s worker", f"--coordinator {k8s_worker.get('--coordinator')} is not the Service {expected}")
 
-    # Dockerfile: the binaries, from the build's layout (the release preset's folder).
+    # Dockerfile: it builds the three targets with the release preset and copies them from where
+    # that preset puts them (the build layout under the preset's folder is this build's).
     dockerfile = (deploy / "Dockerfile").read_text()
+    instructions = re.sub(r"\\\n\s*", " ", "\n".join(l for l in dockerfile.splitlines() if not l.startswith("#")))
+    presets = json.loads((source / "CMakePresets.json").read_text())["configurePresets"]
+    release_dir = next(p["binaryDir"] for p in presets if p["name"] == "release").replace("${sourceDir}", "/src")
+    built = re.search(r"cmake --build (\S+) --target ([\w -]+?)(?:$| &&)", instructions, re.M)
+    if built is None or built.group(1) != release_dir.removeprefix("/src/"):
+        problem("Dockerfile", f"does not build into the release preset's {release_dir}")
+    elif set(built.group(2).split()) != set(BINARIES):
+        problem("Dockerfile", f"builds {built.group(2).split()}, not {sorted(BINARIES)}")
+    copied = re.findall(r"^COPY --from=build (.+) (\S+)$", instructions, re.M)
+    sources = set(copied[0][0].split()) if copied else set()
     for name, path in BINARIES.items():
-        if f"/src/build/release/{path}" not in dockerfile:
-            problem("Dockerfile", f"does not copy {name} from build/release/{path}")
-        if not (build / path).is_file():
-            problem("build", f"has no {path}")
+        if f"{release_dir}/{path}" not in sources:
+            problem("Dockerfile", f"does not copy {name} from {release_dir}/{path}")
 
     # The user the image runs as, and the version it is tagged with everywhere.
     user = re.search(r"^USER (\d+)$", dockerfile, re.M)
@@ -149,6 +177,11 @@ def main(source, build):
     # runtime-packages.txt: the package of every NEEDED library.
     listed = {line.strip() for line in (deploy / "runtime-packages.txt").read_text().splitlines()
               if line.strip() and not line.startswith("#")}
+    # Each listed name is a package (this machine has them all: the -dev packages depend on them).
+    known = subprocess.run(["dpkg-query", "-W", "-f", "${Package}\n", *sorted(listed)], capture_output=True,
+                           text=True, check=False).stdout.split()
+    for name in sorted(listed - set(known)):
+        problem("runtime-packages.txt", f"{name} is no Debian package installed here")
     needed, location_of = {}, {}  # library -> a binary that loads it; library -> its path here
     for path in BINARIES.values():
         dynamic = subprocess.run(["readelf", "-d", str(build / path)], capture_output=True, text=True, check=True)

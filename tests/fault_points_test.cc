@@ -99,9 +99,11 @@ void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.name; }
 const std::vector<FaultCase>& Cases() {
   using v1::TASK_STATE_DONE, v1::TASK_STATE_LEASED, v1::TASK_STATE_QUEUED;
   static const std::vector<FaultCase> cases = {
+      // The store holds what the second commit wrote, not the third.
       {"IngestBeforeWrite", {"ingest.before_write:3"},
        [](const Stored& s) {
          ASSERT_TRUE(s.stream.has_value());
+         EXPECT_EQ(s.stream->sequencer().frames_kept(), 32u);
          EXPECT_EQ(s.stream->sequences_closed(), 0u);
          EXPECT_TRUE(s.tasks.empty());
        }},
@@ -150,7 +152,9 @@ const std::vector<FaultCase>& Cases() {
       {"CompleteTaskBeforeWrite", {"complete_task.before_write"},
        [](const Stored& s) { EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 0); }},
       {"CompleteTaskStored", {"complete_task.stored"}, [](const Stored& s) { EXPECT_EQ(s.Tasks(TASK_STATE_DONE), 1); }},
-      // The last task stored: its job's global step was not scheduled.
+      // The last task stored, the job still RUNNING: the killed run never scheduled its global
+      // step, so the next one must (the store cannot tell this window from global.before_write's;
+      // the log can: "global step begins" comes after the point).
       {"LastCompleteTaskStored", {"complete_task.stored:2"},
        [](const Stored& s) {
          EXPECT_EQ(s.tasks.size(), 2u);
@@ -230,7 +234,19 @@ TEST_P(FaultPointTest, NextRunEndsWithTheObjectsOfAnUninterruptedOne) {
     EXPECT_EQ(nlohmann::json::parse(next.out)["job_id"], 2);
     const nlohmann::json objects = Objects(dir);
     ASSERT_EQ(objects.size(), 2 * clean_->size());
-    EXPECT_EQ(nlohmann::json(std::vector<nlohmann::json>(objects.begin(), objects.begin() + clean_->size())), *clean_);
+    const size_t n = clean_->size();
+    EXPECT_EQ(nlohmann::json(std::vector<nlohmann::json>(objects.begin(), objects.begin() + n)), *clean_);
+    // Job 2's objects are job 1's under the next ids.
+    for (size_t k = 0; k < n; ++k) {
+      nlohmann::json second = objects[n + k], first = (*clean_)[k];
+      EXPECT_EQ(second["job_id"], 2);
+      EXPECT_EQ(second["id"].get<uint64_t>(), first["id"].get<uint64_t>() + n);
+      for (const char* renumbered : {"id", "job_id", "ply"}) {
+        second.erase(renumbered);
+        first.erase(renumbered);
+      }
+      EXPECT_EQ(second, first) << k;
+    }
   } else {
     EXPECT_EQ(nlohmann::json::parse(next.out)["job_id"], 1) << "the interrupted job, not a new one";
     EXPECT_NE(next.err.find("resuming job 1"), std::string::npos) << next.err;
@@ -250,7 +266,10 @@ TEST(FaultPoints, EachIsKilledAtInSomeCase) {
   for (const FaultCase& c : Cases()) {
     for (const std::string& spec : c.kills) tested.insert(spec.substr(0, spec.find(':')));
   }
-  tested.insert("expire.stored");  // leases expire only in a cluster: tests/cluster_test.cc
+  // Leases expire only in a cluster: tests/cluster_test.cc kills its coordinator there.
+  const std::string cluster_test = testing::ReadWholeFile(fs::path(LROD_SOURCE_DIR) / "tests" / "cluster_test.cc");
+  ASSERT_NE(cluster_test.find("coordinator.Start(\"expire.stored\")"), std::string::npos);
+  tested.insert("expire.stored");
   for (std::string_view p : fault::kPoints) EXPECT_EQ(tested.count(std::string(p)), 1u) << p;
 }
 
